@@ -1,0 +1,1 @@
+//! foamexport: periodic spherical-void-phase foam REVs from statistics.
