@@ -124,9 +124,6 @@ mod tests {
     fn unwritable_directory_is_an_io_error_naming_the_path() {
         let target = Path::new("/nonexistent-dir-foamexport/x.txt");
         let e = PendingFile::from_bytes(target, b"x").unwrap_err();
-        assert!(
-            e.to_string().contains("/nonexistent-dir-foamexport/x.txt"),
-            "{e}"
-        );
+        assert!(e.to_string().contains("/nonexistent-dir-foamexport/x.txt"), "{e}");
     }
 }

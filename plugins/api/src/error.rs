@@ -72,11 +72,7 @@ impl PluginError {
     }
 
     /// Bad value in `file` as a whole (no single line).
-    pub fn in_file(
-        file: impl Into<PathBuf>,
-        value: impl Into<String>,
-        message: impl Into<String>,
-    ) -> Self {
+    pub fn in_file(file: impl Into<PathBuf>, value: impl Into<String>, message: impl Into<String>) -> Self {
         PluginError::BadInputAt {
             location: SourceLocation {
                 file: file.into(),
@@ -99,9 +95,7 @@ impl PluginError {
     /// other failure, or the external plugin's own code.
     pub fn exit_code(&self) -> i32 {
         match self {
-            PluginError::BadInputAt { .. }
-            | PluginError::BadInput(_)
-            | PluginError::NotAvailable(_) => 2,
+            PluginError::BadInputAt { .. } | PluginError::BadInput(_) | PluginError::NotAvailable(_) => 2,
             PluginError::CheckFailed(_) => 1,
             PluginError::Io { .. } => 2,
             PluginError::External { exit_code, .. } => *exit_code,

@@ -70,11 +70,7 @@ pub trait Exporter: Send + Sync {
         out: &mut OutputSet,
     ) -> Result<Vec<CheckOutcome>, PluginError>;
     /// Check existing files written by this exporter.
-    fn check(
-        &self,
-        files: &[PathBuf],
-        options: &ExportOptions,
-    ) -> Result<Vec<CheckOutcome>, PluginError>;
+    fn check(&self, files: &[PathBuf], options: &ExportOptions) -> Result<Vec<CheckOutcome>, PluginError>;
 }
 
 /// A built-in reader of sphere lists.

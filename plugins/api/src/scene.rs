@@ -168,10 +168,7 @@ impl Scene {
                 return Err(format!("sphere {i}: centre {:?} is not finite", s.centre));
             }
             if !b.contains(s.centre) {
-                return Err(format!(
-                    "sphere {i}: centre {:?} lies outside the box",
-                    s.centre
-                ));
+                return Err(format!("sphere {i}: centre {:?} lies outside the box", s.centre));
             }
         }
         Ok(())

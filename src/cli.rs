@@ -1,0 +1,152 @@
+//! Command-line interface (clap). The flag names are fixed: scripts depend on them.
+//!
+//! Lengths on the command line are metres; a unit suffix (`m`, `mm`, `um`/`µm`) may be
+//! appended, e.g. `--mean-diameter 400um`.
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+/// Periodic spherical-void-phase foam REVs from statistics, exported to CAD and CFD formats.
+#[derive(Debug, Parser)]
+#[command(name = "foamexport", version, about, args_conflicts_with_subcommands = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+/// Subcommands besides the main job.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run the matching plugin's check on existing files; exit 0 only if every check passes.
+    Check {
+        /// Files written by foamexport (`.txt`, `.json`, …), matched to plugins by suffix.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        #[arg(long, value_parser = parse_length)]
+        tolerance: Option<f64>,
+        #[arg(short, long)]
+        quiet: bool,
+    },
+}
+
+/// The main job: make (or read) a scene, measure it, export it, check every output.
+#[derive(Debug, Args, Clone)]
+pub struct RunArgs {
+    /// Output formats (repeat or comma-separate): txt, json, stl, step, geo, or a name X for
+    /// an external plugin `foamexport-X` on PATH.
+    #[arg(long = "format", value_delimiter = ',', action = clap::ArgAction::Append)]
+    pub formats: Vec<String>,
+    /// Number of bubbles to generate.
+    #[arg(short = 'n', long = "count")]
+    pub count: Option<usize>,
+    /// Mean bubble diameter, metres (default 400 µm).
+    #[arg(long, value_parser = parse_length)]
+    pub mean_diameter: Option<f64>,
+    /// Standard deviation of the diameter, metres (default 120 µm).
+    #[arg(long, value_parser = parse_length)]
+    pub std_diameter: Option<f64>,
+    /// Diameter law: `normal`, `lognormal`, or a FILE of measured diameters / a histogram.
+    #[arg(long)]
+    pub distribution: Option<String>,
+    /// Target porosity: union of the bubbles / box volume (default 0.80).
+    #[arg(long)]
+    pub porosity: Option<f64>,
+    /// Tolerance on the target porosity (default 1e-4).
+    #[arg(long)]
+    pub porosity_tol: Option<f64>,
+    /// Surface tension σ, N/m (default 0.035); scales forces only, not the geometry.
+    #[arg(long)]
+    pub surface_tension: Option<f64>,
+    /// Largest allowed contact force ratio F/(2πσR̄) (default 0.1).
+    #[arg(long)]
+    pub max_force_ratio: Option<f64>,
+    /// Initial volume factor: IV = F·N·(4/3)πR_avg³ (default 5).
+    #[arg(long)]
+    pub iv_factor: Option<f64>,
+    /// Contact-law solver: `closed-form` (Lambert W, default) or `newton`.
+    #[arg(long)]
+    pub contact_solver: Option<String>,
+    /// Random seed (default 1).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Read the scene from FILE instead of generating it (foamexport .txt/.json, SVPGen
+    /// `X_sphin.txt`, or a plain `x y z r` list with --box).
+    #[arg(short = 'i', long = "input")]
+    pub input: Option<PathBuf>,
+    /// Box edge(s), metres, for inputs that carry no box: `L` or `Lx,Ly,Lz`.
+    #[arg(long = "box", value_parser = parse_box)]
+    pub box_edges: Option<[f64; 3]>,
+    /// Output prefix (default `foam`): writes PREFIX.txt, PREFIX.report.json, …
+    #[arg(short = 'o', long = "output", default_value = "foam")]
+    pub output: PathBuf,
+    /// Tessellation tolerance, metres (maximum distance from the exact surface).
+    #[arg(long, value_parser = parse_length)]
+    pub tolerance: Option<f64>,
+    /// No summary or progress on stderr.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// Parse a length in metres with an optional unit suffix (`m`, `mm`, `um`, `µm`).
+pub fn parse_length(s: &str) -> Result<f64, String> {
+    let t = s.trim();
+    let (num, scale) = if let Some(n) = t.strip_suffix("mm") {
+        (n, 1e-3)
+    } else if let Some(n) = t.strip_suffix("um").or_else(|| t.strip_suffix("µm")) {
+        (n, 1e-6)
+    } else if let Some(n) = t.strip_suffix('m') {
+        (n, 1.0)
+    } else {
+        (t, 1.0)
+    };
+    let v: f64 = num
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a length (a number of metres, optionally with m, mm or um)"))?;
+    let v = v * scale;
+    if !v.is_finite() || v <= 0.0 {
+        return Err(format!("'{s}' is not a positive finite length"));
+    }
+    Ok(v)
+}
+
+/// Parse `L` or `Lx,Ly,Lz` (metres, suffixes as in [`parse_length`]).
+pub fn parse_box(s: &str) -> Result<[f64; 3], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    match parts.as_slice() {
+        [l] => {
+            let l = parse_length(l)?;
+            Ok([l; 3])
+        }
+        [x, y, z] => Ok([parse_length(x)?, parse_length(y)?, parse_length(z)?]),
+        _ => Err(format!("'{s}' is not a box: give L or Lx,Ly,Lz")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lengths_with_units() {
+        assert_eq!(parse_length("400um").unwrap(), 400.0 * 1e-6);
+        assert_eq!(parse_length("2.5mm").unwrap(), 2.5e-3);
+        assert_eq!(parse_length("3e-4").unwrap(), 3e-4);
+        assert!(parse_length("nan").is_err());
+        assert!(parse_length("-1").is_err());
+        assert!(parse_length("abc").is_err());
+        assert_eq!(parse_box("1e-3").unwrap(), [1e-3; 3]);
+        assert_eq!(parse_box("1,2,3").unwrap(), [1.0, 2.0, 3.0]);
+        assert!(parse_box("1,2").is_err());
+    }
+
+    #[test]
+    fn formats_comma_and_repeat() {
+        let cli = Cli::try_parse_from(["foamexport", "--format", "stl,step", "--format", "txt"]).unwrap();
+        assert_eq!(cli.run.formats, ["stl", "step", "txt"]);
+        let cli = Cli::try_parse_from(["foamexport", "check", "a.txt"]).unwrap();
+        assert!(matches!(cli.command, Some(Command::Check { .. })));
+    }
+}
