@@ -93,7 +93,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<Status> {
     report.set("tool_version", env!("CARGO_PKG_VERSION"));
 
     // 3. Measures.
-    crate::measures::add_to_report(&scene, args, &mut report)?;
+    let _measures = crate::measures::add_to_report(&scene, args, &mut report)?;
 
     // 4. Exports, each checked while still pending.
     let options = ExportOptions {

@@ -29,6 +29,21 @@ pub enum Command {
         #[arg(short, long)]
         quiet: bool,
     },
+    /// Whole-process wall time and peak memory of the main job for several bubble counts.
+    Bench {
+        /// Bubble counts, comma-separated.
+        #[arg(long, value_delimiter = ',', default_values_t = [100usize, 400, 4000])]
+        counts: Vec<usize>,
+        /// Counted runs per count (after one warm-up).
+        #[arg(long, default_value_t = 5)]
+        runs: usize,
+        /// Also write the figures as JSON to FILE.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Extra arguments for the job (after `--`), e.g. `-- --format stl`.
+        #[arg(last = true)]
+        job_args: Vec<String>,
+    },
 }
 
 /// The main job: make (or read) a scene, measure it, export it, check every output.
@@ -84,6 +99,10 @@ pub struct RunArgs {
     /// Tessellation tolerance, metres (maximum distance from the exact surface).
     #[arg(long, value_parser = parse_length)]
     pub tolerance: Option<f64>,
+    /// Also estimate porosity and SSA by Monte Carlo with this many samples and report them
+    /// with their standard errors and z-scores against the exact values.
+    #[arg(long, value_name = "SAMPLES")]
+    pub monte_carlo: Option<usize>,
     /// No summary or progress on stderr.
     #[arg(short, long)]
     pub quiet: bool,

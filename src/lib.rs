@@ -7,6 +7,7 @@
 //! [`report`] and [`summary`].
 
 pub mod app;
+pub mod bench;
 pub mod cli;
 pub mod contact;
 pub mod external;

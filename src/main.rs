@@ -13,6 +13,12 @@ fn main() -> ExitCode {
             tolerance,
             quiet,
         }) => foamexport::app::check(files, *tolerance, *quiet),
+        Some(Command::Bench {
+            counts,
+            runs,
+            json,
+            job_args,
+        }) => foamexport::bench::run(counts, (*runs).max(1), job_args, json.as_ref()),
         None => foamexport::app::run(&cli.run),
     };
     match result {

@@ -27,6 +27,11 @@ impl Report {
         self.fields.insert(key.to_string(), v);
     }
 
+    /// A top-level value set earlier, if any.
+    pub fn get(&self, key: &str) -> Option<&Value> {
+        self.fields.get(key)
+    }
+
     /// Record check outcomes.
     pub fn add_checks(&mut self, checks: impl IntoIterator<Item = CheckOutcome>) {
         self.checks.extend(checks);

@@ -64,6 +64,10 @@ fn svpgen_fixture_to_text_json_and_back() {
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("out.report.json")).unwrap()).unwrap();
     assert_eq!(report["n"], 100);
     assert_eq!(report["source"]["folded_images"], 97);
+    // SVPGen's own file says 0.800031 (from its voxel estimate); the exact union is 0.800035.
+    let porosity = report["porosity"].as_f64().unwrap();
+    assert!((0.8000..=0.8008).contains(&porosity), "porosity {porosity}");
+    assert_eq!(report["coordination_mean"].as_f64().unwrap(), 8.14);
 
     let o = run_in(dir.path(), &["check", "out.txt"]);
     assert!(o.status.success(), "{}", stderr(&o));
