@@ -93,7 +93,10 @@ pub fn run(args: &RunArgs) -> anyhow::Result<Status> {
     report.set("tool_version", env!("CARGO_PKG_VERSION"));
 
     // 3. Measures.
-    let _measures = crate::measures::add_to_report(&scene, args, &mut report)?;
+    let measures = crate::measures::add_to_report(&scene, args, &mut report)?;
+    if args.check_brep {
+        crate::brep_stage::build_and_check(&scene, &measures, args.shift_origin, &args.output, &mut report)?;
+    }
 
     // 4. Exports, each checked while still pending.
     let options = ExportOptions {

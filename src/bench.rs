@@ -40,8 +40,15 @@ pub fn run(counts: &[usize], runs: usize, extra: &[String], json: Option<&PathBu
     let exe = std::env::current_exe()?;
     let dir = tempfile::tempdir()?;
     let mut rows = Vec::new();
-    eprintln!("whole-process wall time of `foamexport -n N {}` ({} runs after 1 warm-up)", extra.join(" "), runs);
-    eprintln!("{:>8} {:>10} {:>10} {:>10} {:>10} {:>14}", "N", "min s", "median s", "max s", "peak MiB", "YADE s (ref)");
+    eprintln!(
+        "whole-process wall time of `foamexport -n N {}` ({} runs after 1 warm-up)",
+        extra.join(" "),
+        runs
+    );
+    eprintln!(
+        "{:>8} {:>10} {:>10} {:>10} {:>10} {:>14}",
+        "N", "min s", "median s", "max s", "peak MiB", "YADE s (ref)"
+    );
     for &n in counts {
         let mut walls = Vec::new();
         let mut peak = 0.0f64;
@@ -49,7 +56,12 @@ pub fn run(counts: &[usize], runs: usize, extra: &[String], json: Option<&PathBu
         for k in 0..=runs {
             let prefix = dir.path().join(format!("bench_{n}"));
             let mut cmd = Command::new(&exe);
-            cmd.arg("-n").arg(n.to_string()).arg("-q").arg("-o").arg(&prefix).args(extra);
+            cmd.arg("-n")
+                .arg(n.to_string())
+                .arg("-q")
+                .arg("-o")
+                .arg(&prefix)
+                .args(extra);
             let t0 = Instant::now();
             let (code, maxrss_kib) = spawn_and_measure(&mut cmd)?;
             let wall = t0.elapsed().as_secs_f64();
@@ -76,15 +88,25 @@ pub fn run(counts: &[usize], runs: usize, extra: &[String], json: Option<&PathBu
             row.wall_s[1],
             row.wall_s[2],
             row.peak_mib,
-            row.yade_reference_s.map(|t| format!("{t:.0}")).unwrap_or_else(|| "-".into()),
-            if exit_code != 0 { format!("  (exit {exit_code})") } else { String::new() }
+            row.yade_reference_s
+                .map(|t| format!("{t:.0}"))
+                .unwrap_or_else(|| "-".into()),
+            if exit_code != 0 {
+                format!("  (exit {exit_code})")
+            } else {
+                String::new()
+            }
         );
         rows.push(row);
     }
     if let Some(path) = json {
         std::fs::write(path, serde_json::to_string_pretty(&rows)? + "\n")?;
     }
-    Ok(if rows.iter().all(|r| r.exit_code == 0) { 0 } else { 1 })
+    Ok(if rows.iter().all(|r| r.exit_code == 0) {
+        0
+    } else {
+        1
+    })
 }
 
 /// Spawn `cmd`, wait for it with `wait4` to get its own peak RSS (KiB), return (exit, rss).
@@ -101,7 +123,11 @@ fn spawn_and_measure(cmd: &mut Command) -> anyhow::Result<(i32, f64)> {
     if r < 0 {
         return Err(std::io::Error::last_os_error().into());
     }
-    let code = if libc::WIFEXITED(status) { libc::WEXITSTATUS(status) } else { 128 };
+    let code = if libc::WIFEXITED(status) {
+        libc::WEXITSTATUS(status)
+    } else {
+        128
+    };
     Ok((code, usage.ru_maxrss as f64))
 }
 

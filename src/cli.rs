@@ -103,6 +103,14 @@ pub struct RunArgs {
     /// with their standard errors and z-scores against the exact values.
     #[arg(long, value_name = "SAMPLES")]
     pub monte_carlo: Option<usize>,
+    /// Build the exact B-rep of the fluid and solid regions and run its checks (the STL, STEP
+    /// and .geo exporters do this anyway).
+    #[arg(long)]
+    pub check_brep: bool,
+    /// Cell origin for the B-rep: `auto` (shift away from near-degeneracies when needed),
+    /// `none`, or `dx,dy,dz` in metres.
+    #[arg(long, default_value = "auto", value_parser = crate::brep_stage::parse_origin_shift)]
+    pub shift_origin: crate::brep_stage::OriginShift,
     /// No summary or progress on stderr.
     #[arg(short, long)]
     pub quiet: bool,

@@ -8,6 +8,7 @@
 
 pub mod app;
 pub mod bench;
+pub mod brep_stage;
 pub mod cli;
 pub mod contact;
 pub mod external;
@@ -30,6 +31,23 @@ pub fn exit_code(e: &anyhow::Error) -> i32 {
         if cause.downcast_ref::<foamexport_measure::MeasureError>().is_some() {
             return 2;
         }
+        if let Some(g) = cause.downcast_ref::<generator::GenerateError>() {
+            return generate_exit_code(g);
+        }
     }
     1
+}
+
+/// Parameters that cannot be met (bad values, a target the force cap forbids, no room to place
+/// a bubble) are bad input (2); a solver that fails on good input is a failure (1).
+fn generate_exit_code(e: &generator::GenerateError) -> i32 {
+    use generator::GenerateError as G;
+    match e {
+        G::InvalidParameter { .. }
+        | G::DistributionFile { .. }
+        | G::Io { .. }
+        | G::Placement { .. }
+        | G::ForceRatioExceeded { .. } => 2,
+        _ => 1,
+    }
 }

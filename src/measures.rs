@@ -14,7 +14,11 @@ fn histogram_from_zero(values: &[f64], bins: usize) -> Histogram {
     if values.is_empty() || hi <= 0.0 {
         return Histogram {
             bin_width: 0.0,
-            counts: if values.is_empty() { Vec::new() } else { vec![values.len()] },
+            counts: if values.is_empty() {
+                Vec::new()
+            } else {
+                vec![values.len()]
+            },
         };
     }
     let bin_width = hi / bins as f64;
@@ -40,7 +44,11 @@ fn window_summary(m: &UnionMeasures) -> WindowSummary {
     let n = radii.len();
     WindowSummary {
         count: n,
-        equivalent_radius_mean_m: if n > 0 { radii.iter().sum::<f64>() / n as f64 } else { 0.0 },
+        equivalent_radius_mean_m: if n > 0 {
+            radii.iter().sum::<f64>() / n as f64
+        } else {
+            0.0
+        },
         equivalent_radius_min_m: radii.iter().copied().fold(f64::INFINITY, f64::min).min(f64::MAX),
         equivalent_radius_max_m: radii.iter().copied().fold(0.0, f64::max),
         histogram: histogram_from_zero(&radii, 20),
@@ -75,7 +83,9 @@ pub fn add_to_report(scene: &Scene, args: &RunArgs, report: &mut Report) -> anyh
     );
     report.set("windows", window_summary(&m));
 
-    let sigma = args.surface_tension.unwrap_or(crate::generator::GeneratorParams::default().surface_tension);
+    let sigma = args
+        .surface_tension
+        .unwrap_or(crate::generator::GeneratorParams::default().surface_tension);
     let stats = report.time("contacts", || crate::contact::contact_statistics(scene, sigma));
     report.set("coordination_mean", stats.mean_coordination);
     report.set("coordination_histogram", &stats.coordination_histogram);

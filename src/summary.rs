@@ -45,6 +45,11 @@ pub fn print(report: &Report) {
         );
     }
     for c in report.checks() {
-        eprintln!("  {} {}: {}", if c.passed { "PASS" } else { "FAIL" }, c.name, c.message);
+        eprintln!(
+            "  {} {}: {}",
+            if c.passed { "PASS" } else { "FAIL" },
+            c.name,
+            c.message
+        );
     }
 }

@@ -1,0 +1,265 @@
+//! Generator tests.
+
+use super::*;
+
+#[test]
+#[ignore]
+fn bench() {
+    let counts: Vec<usize> = std::env::var("BENCH_N")
+        .unwrap_or_else(|_| "100,400".into())
+        .split(',')
+        .map(|s| s.trim().parse().unwrap())
+        .collect();
+    let seeds: Vec<u64> = std::env::var("BENCH_SEEDS")
+        .unwrap_or_else(|_| "1".into())
+        .split(',')
+        .map(|s| s.trim().parse().unwrap())
+        .collect();
+    let mut o = CompressionOptions::default();
+    let env = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f64>().unwrap());
+    if let Some(v) = env("BENCH_JUMP") {
+        o.jump_fraction = v;
+    }
+    if let Some(v) = env("BENCH_STEP") {
+        o.step = v;
+    }
+    if let Some(v) = env("BENCH_STEPTOL") {
+        o.step_rel_tol = v;
+    }
+    if std::env::var("BENCH_NOPRE").is_ok() {
+        o.precondition = false;
+    }
+    if std::env::var("BENCH_FIRE").is_ok() {
+        o.minimiser = Minimiser::Fire;
+    }
+    bench_print(&counts, &seeds, &o);
+}
+
+fn small(n: usize, seed: u64) -> GeneratorParams {
+    GeneratorParams {
+        count: n,
+        seed,
+        ..Default::default()
+    }
+}
+
+fn run(p: &GeneratorParams) -> Result<Generated, GenerateError> {
+    generate(p, &mut |_| {})
+}
+
+fn check_scene(g: &Generated, p: &GeneratorParams) {
+    let s = &g.scene;
+    s.validate().unwrap();
+    assert!(s.periodic_box.is_cube());
+    assert_eq!(s.periodic_box.origin, [0.0; 3]);
+    assert_eq!(s.spheres.len(), p.count);
+    let por = foamexport_measure::measure(s).unwrap().porosity;
+    assert!((por - p.porosity).abs() <= p.porosity_tol, "porosity {por}");
+    assert_eq!(por, g.report.final_porosity);
+    let st = crate::contact::contact_statistics(s, p.surface_tension);
+    assert!(st.force_ratio_max < p.max_force_ratio);
+    assert!(
+        st.unbalanced_force <= FINAL_UNBALANCED_MAX,
+        "{}",
+        st.unbalanced_force
+    );
+    assert_eq!(st, g.report.contacts);
+    assert_eq!(s.provenance.tool, "foamexport");
+    assert_eq!(s.provenance.seed, Some(p.seed));
+    for k in [
+        "mean_diameter_m",
+        "std_diameter_m",
+        "distribution",
+        "porosity_target",
+        "surface_tension_n_per_m",
+        "max_force_ratio",
+        "iv_factor",
+        "count",
+    ] {
+        assert!(s.provenance.parameters.contains_key(k), "{k}");
+    }
+}
+
+#[test]
+fn compression_reaches_target_small_n() {
+    let p = small(30, 3);
+    let mut stages = Vec::new();
+    let g = generate(&p, &mut |pr| stages.push(pr.stage)).unwrap();
+    check_scene(&g, &p);
+    assert!(g.report.compression_steps >= 1 && g.report.bisection_iterations >= 1);
+    assert_eq!(stages.first(), Some(&Stage::Sizes));
+    assert_eq!(stages.last(), Some(&Stage::Done));
+    assert!(stages.contains(&Stage::Compression));
+    let r = &g.report;
+    assert!(r.realised_mean_diameter_m > 0.0 && r.realised_std_diameter_m > 0.0);
+    assert!(r.placement_trials >= 30);
+    assert!(r.final_box_edge_m < r.initial_box_edge_m);
+    // The report serialises.
+    let json = serde_json::to_string(r).unwrap();
+    assert!(json.contains("\"final_porosity\""));
+}
+
+#[test]
+fn tiny_counts_and_monodisperse() {
+    // Tiny boxes: bubbles overlap their own periodic images. With the paper's cap of 0.1,
+    // N = 3 (seed 1) cannot reach porosity 0.80 (a contact reaches 0.12 first, a correct
+    // error), so the cap is raised here; N = 1 has only self-image contacts (no net force).
+    for n in [1, 2, 3] {
+        let mut p = small(n, 1);
+        p.max_force_ratio = 1.0;
+        let g = run(&p).unwrap_or_else(|e| panic!("N = {n}: {e}"));
+        check_scene(&g, &p);
+    }
+    let p = GeneratorParams {
+        count: 20,
+        std_diameter: 0.0,
+        ..Default::default()
+    };
+    let g = run(&p).unwrap();
+    check_scene(&g, &p);
+    assert!(g.scene.spheres.iter().all(|s| s.radius == 200e-6));
+    assert!(g.report.realised_std_diameter_m < 1e-15);
+}
+
+#[test]
+fn force_ratio_cap_is_an_error() {
+    let p = GeneratorParams {
+        count: 30,
+        porosity: 0.95,
+        ..Default::default()
+    };
+    match run(&p) {
+        Err(GenerateError::ForceRatioExceeded { ratio, cap, .. }) => {
+            assert!(ratio > cap && cap == 0.1)
+        }
+        other => panic!("{:?}", other.map(|g| g.report)),
+    }
+}
+
+#[test]
+fn impossible_placement_is_an_error() {
+    let p = GeneratorParams {
+        count: 50,
+        iv_factor: 0.5,
+        ..Default::default()
+    };
+    let e = run(&p).unwrap_err();
+    assert!(matches!(e, GenerateError::Placement { .. }), "{e}");
+    assert!(e.to_string().contains("bubble"), "{e}");
+}
+
+#[test]
+fn invalid_parameters_are_typed() {
+    let cases: Vec<(GeneratorParams, &str)> = vec![
+        (small(0, 1), "count"),
+        (
+            GeneratorParams {
+                mean_diameter: -1.0,
+                ..Default::default()
+            },
+            "mean_diameter",
+        ),
+        (
+            GeneratorParams {
+                std_diameter: f64::NAN,
+                ..Default::default()
+            },
+            "std_diameter",
+        ),
+        (
+            GeneratorParams {
+                porosity: 1.0,
+                ..Default::default()
+            },
+            "porosity",
+        ),
+        (
+            GeneratorParams {
+                max_force_ratio: 2.0,
+                ..Default::default()
+            },
+            "max_force_ratio",
+        ),
+        (
+            GeneratorParams {
+                iv_factor: 0.0,
+                ..Default::default()
+            },
+            "iv_factor",
+        ),
+        (
+            GeneratorParams {
+                surface_tension: 0.0,
+                ..Default::default()
+            },
+            "surface_tension",
+        ),
+    ];
+    for (p, name) in cases {
+        match run(&p) {
+            Err(GenerateError::InvalidParameter { name: n, .. }) => assert_eq!(n, name),
+            other => panic!("{name}: {:?}", other.map(|g| g.report)),
+        }
+    }
+}
+
+#[test]
+fn low_porosity_target_without_contacts() {
+    // Porosity 0.2 is below the placement density: the box expands, no overlaps.
+    let p = GeneratorParams {
+        count: 20,
+        porosity: 0.2,
+        ..Default::default()
+    };
+    let g = run(&p).unwrap();
+    check_scene(&g, &p);
+    assert_eq!(g.report.contacts.contacts, 0);
+}
+
+#[test]
+fn newton_solver_gives_the_same_packing_closely() {
+    let mut p = small(30, 2);
+    let a = run(&p).unwrap();
+    p.contact_solver = crate::contact::ContactSolver::Newton {
+        rel_tol: 1e-13,
+        max_iter: 100,
+    };
+    let b = run(&p).unwrap();
+    check_scene(&b, &p);
+    let d = a
+        .scene
+        .spheres
+        .iter()
+        .zip(&b.scene.spheres)
+        .map(|(x, y)| x.radius - y.radius)
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    assert_eq!(d, 0.0);
+}
+
+#[test]
+fn deterministic_across_thread_counts() {
+    let p = small(1500, 4);
+    let in_pool = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| run(&p).unwrap())
+    };
+    let a = in_pool(1);
+    let b = in_pool(2);
+    assert_eq!(a.scene.spheres.len(), b.scene.spheres.len());
+    for (x, y) in a.scene.spheres.iter().zip(&b.scene.spheres) {
+        for k in 0..3 {
+            assert_eq!(x.centre[k].to_bits(), y.centre[k].to_bits());
+        }
+        assert_eq!(x.radius.to_bits(), y.radius.to_bits());
+    }
+    assert_eq!(
+        a.scene.periodic_box.edges[0].to_bits(),
+        b.scene.periodic_box.edges[0].to_bits()
+    );
+    // Same seed, same thread count: identical too; another seed differs.
+    let c = run(&small(1500, 5)).unwrap();
+    assert_ne!(a.scene.spheres[0].centre, c.scene.spheres[0].centre);
+}
