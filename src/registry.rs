@@ -32,6 +32,8 @@ impl Registry {
             readers: Vec::new(),
         };
         r.add(foamexport_text::exporters(), foamexport_text::readers());
+        r.add(foamexport_stl::exporters(), foamexport_stl::readers());
+        r.add(foamexport_step::exporters(), foamexport_step::readers());
         r
     }
 
