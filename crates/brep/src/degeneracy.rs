@@ -1,7 +1,7 @@
 //! Degenerate configurations: the typed error the builder returns for them, and the origin
 //! shift helper that moves the cell origin away from them.
 //!
-//! See `DEGENERACIES.md` (crate root) for the policy. In short: tiny contacts are decided by
+//! See `docs/geometry.md` for the policy. In short: tiny contacts are decided by
 //! the `min_window` rule in [`crate::instances`]; every other coincidence closer than the
 //! B-rep tolerance `eps` (metres) is reported as a [`Degeneracy`] naming the instances and
 //! primitive spheres involved, never papered over, so that an exporter can retry with a

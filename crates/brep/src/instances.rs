@@ -6,7 +6,7 @@
 //! `Scene::validate`) no shift beyond ±1 can meet the box. Ids are sorted by (sphere, shift).
 //!
 //! Contacts are decided once per *primitive* pair and relative shift, so every periodic
-//! image of a pair gets the same decision (the tangency policy of `DEGENERACIES.md`).
+//! image of a pair gets the same decision (the tangency policy of `docs/geometry.md`).
 
 use crate::degeneracy::{shift_vec, BrepError, Degeneracy, DegeneracyKind};
 use crate::geom::{v3, V3};
