@@ -66,33 +66,34 @@ pub fn from_args(args: &RunArgs, report: &mut Report) -> anyhow::Result<Scene> {
     Ok(generated.scene)
 }
 
-/// A one-line progress display on stderr, shown only once a run has taken over a second
-/// and only when stderr is a terminal.
+/// A one-line progress display on stderr (indicatif), created only once a run has taken over
+/// a second, so short runs print nothing; indicatif itself hides it when stderr is not a
+/// terminal.
 struct ProgressLine {
     enabled: bool,
-    shown: bool,
-    last: Duration,
+    bar: Option<indicatif::ProgressBar>,
 }
 
 impl ProgressLine {
     fn new(quiet: bool) -> Self {
-        use std::io::IsTerminal;
         Self {
-            enabled: !quiet && std::io::stderr().is_terminal(),
-            shown: false,
-            last: Duration::ZERO,
+            enabled: !quiet,
+            bar: None,
         }
     }
 
     fn update(&mut self, p: Progress, elapsed: Duration) {
-        if !self.enabled
-            || elapsed < Duration::from_secs(1)
-            || elapsed - self.last < Duration::from_millis(200)
-        {
+        if !self.enabled || elapsed < Duration::from_secs(1) {
             return;
         }
-        self.last = elapsed;
-        self.shown = true;
+        let bar = self.bar.get_or_insert_with(|| {
+            let bar = indicatif::ProgressBar::with_draw_target(None, indicatif::ProgressDrawTarget::stderr());
+            if let Ok(style) = indicatif::ProgressStyle::with_template("[{elapsed_precise}] {spinner} {msg}")
+            {
+                bar.set_style(style);
+            }
+            bar
+        });
         let stage = match p.stage {
             Stage::Sizes => "sizes",
             Stage::Placement => "placement",
@@ -104,18 +105,16 @@ impl ProgressLine {
             .porosity
             .map(|v| format!("{v:.5}"))
             .unwrap_or_else(|| "-".into());
-        eprint!(
-            "\r\x1b[2K[{:6.1} s] {stage} step {}: sum fraction {:.4}, porosity {porosity}, max force ratio {:.4}",
-            elapsed.as_secs_f64(),
-            p.step,
-            p.sum_fraction,
-            p.max_force_ratio
-        );
+        bar.set_message(format!(
+            "{stage} step {}: sum fraction {:.4}, porosity {porosity}, max force ratio {:.4}",
+            p.step, p.sum_fraction, p.max_force_ratio
+        ));
+        bar.tick();
     }
 
     fn finish(&mut self) {
-        if self.shown {
-            eprintln!();
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
         }
     }
 }
