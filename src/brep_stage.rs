@@ -14,6 +14,9 @@ use std::path::Path;
 /// power-cell measures.
 pub const CROSS_CHECK_REL: f64 = 1e-9;
 
+/// Rounding allowance relative to the magnitude of the summed terms.
+const ROUNDING_REL: f64 = 1e-12;
+
 /// How to place the cell origin for the B-rep (`--shift-origin`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum OriginShift {
@@ -71,10 +74,20 @@ pub fn build_and_check(
 
     // The policy (near-tangent contacts treated as separated) may change the volume by at
     // most `volume_change_bound`; compare within that plus the relative tolerance.
+    // Rounding is relative to the terms summed (the box volume, the spheres' full areas), not
+    // to the result, which can be ~0 (a space-filling bubble has no interface).
+    let sphere_area: f64 = scene
+        .spheres
+        .iter()
+        .map(|s| 4.0 * std::f64::consts::PI * s.radius * s.radius)
+        .sum();
     let vol_err = (check.fluid_volume - measures.union_volume).abs();
-    let vol_allow = CROSS_CHECK_REL * measures.union_volume + brep.stats.volume_change_bound;
+    let vol_allow = CROSS_CHECK_REL * measures.union_volume
+        + ROUNDING_REL * measures.box_volume
+        + brep.stats.volume_change_bound;
     let area_err = (check.interface_area - measures.interface_area).abs();
     let area_allow = CROSS_CHECK_REL * measures.interface_area
+        + ROUNDING_REL * sphere_area
         + 2.0 * std::f64::consts::PI * brep.stats.min_window.powi(2) * brep.stats.contacts_ignored as f64;
     let cross_ok = vol_err <= vol_allow && area_err <= area_allow;
 

@@ -59,8 +59,8 @@ pub struct RunArgs {
     /// Mean bubble diameter, metres (default 400 µm).
     #[arg(long, value_parser = parse_length)]
     pub mean_diameter: Option<f64>,
-    /// Standard deviation of the diameter, metres (default 120 µm).
-    #[arg(long, value_parser = parse_length)]
+    /// Standard deviation of the diameter, metres (default 120 µm); 0 = monodisperse.
+    #[arg(long, value_parser = parse_spread)]
     pub std_diameter: Option<f64>,
     /// Diameter law: `normal`, `lognormal`, or a FILE of measured diameters / a histogram.
     #[arg(long)]
@@ -139,6 +139,14 @@ pub fn parse_length(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
+/// Parse a length that may be zero (a standard deviation).
+pub fn parse_spread(s: &str) -> Result<f64, String> {
+    match s.trim().trim_end_matches(['m', 'u', 'µ']).parse::<f64>() {
+        Ok(v) if v == 0.0 => Ok(0.0),
+        _ => parse_length(s),
+    }
+}
+
 /// Parse `L` or `Lx,Ly,Lz` (metres, suffixes as in [`parse_length`]).
 pub fn parse_box(s: &str) -> Result<[f64; 3], String> {
     let parts: Vec<&str> = s.split(',').collect();
@@ -164,6 +172,10 @@ mod tests {
         assert!(parse_length("nan").is_err());
         assert!(parse_length("-1").is_err());
         assert!(parse_length("abc").is_err());
+        assert_eq!(parse_spread("0").unwrap(), 0.0);
+        assert_eq!(parse_spread("0um").unwrap(), 0.0);
+        assert_eq!(parse_spread("120um").unwrap(), 120.0 * 1e-6);
+        assert!(parse_spread("-1").is_err());
         assert_eq!(parse_box("1e-3").unwrap(), [1e-3; 3]);
         assert_eq!(parse_box("1,2,3").unwrap(), [1.0, 2.0, 3.0]);
         assert!(parse_box("1,2").is_err());

@@ -6,6 +6,10 @@
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+/// Smallest radius / largest box edge a scene may hold: below it, squared distances in the
+/// box's units lose every digit of the radius (and denormal radii overflow scaled grids).
+pub const MIN_RADIUS_TO_EDGE: f64 = 1e-9;
+
 /// An axis-aligned periodic box `[origin, origin + edges)`.
 ///
 /// `origin` and `edges` are in metres. Periodicity holds along x, y and z with periods
@@ -150,10 +154,17 @@ impl Scene {
                 return Err(format!("box origin {} = {} is not finite", k, b.origin[k]));
             }
         }
+        let max_edge = b.edges[0].max(b.edges[1]).max(b.edges[2]);
         for (i, s) in self.spheres.iter().enumerate() {
             if !(s.radius.is_finite() && s.radius > 0.0) {
                 return Err(format!(
                     "sphere {i}: radius {} is not a positive finite length",
+                    s.radius
+                ));
+            }
+            if s.radius < MIN_RADIUS_TO_EDGE * max_edge {
+                return Err(format!(
+                    "sphere {i}: radius {} is below {MIN_RADIUS_TO_EDGE:e} × the box edge {max_edge} (too small to measure in f64)",
                     s.radius
                 ));
             }
