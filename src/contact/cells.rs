@@ -31,8 +31,38 @@ impl PairImage {
     }
 }
 
+/// A ball of the grid, stored in cell order with its data contiguous.
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    p: [f64; 3],
+    r: f64,
+    j: u32,
+}
+
 fn lex_positive(s: [i32; 3]) -> bool {
     s[0] > 0 || (s[0] == 0 && (s[1] > 0 || (s[1] == 0 && s[2] > 0)))
+}
+
+/// Grid cells per cutoff length along each axis (when the box and count allow).
+const CELLS_PER_CUTOFF: f64 = 2.0;
+
+/// Rows of the cell shell to visit: (x offset, y offset, lowest z offset, highest z offset).
+/// Cells along z are contiguous in the grid's linear order, so each row is scanned as one or
+/// two runs of cells rather than cell by cell (the per-cell overhead dominated with fine
+/// cells). With `half`, only rows lexicographically after (0, 0) and the row (0, 0) from
+/// z offset 1 are listed; the centre cell is scanned separately.
+fn shell_rows(m: [i64; 3], half: bool) -> Vec<[i64; 4]> {
+    let mut v = Vec::new();
+    for ox in -m[0]..=m[0] {
+        for oy in -m[1]..=m[1] {
+            if !half || ox > 0 || (ox == 0 && oy > 0) {
+                v.push([ox, oy, -m[2], m[2]]);
+            } else if ox == 0 && oy == 0 {
+                v.push([0, 0, 1, m[2]]);
+            }
+        }
+    }
+    v
 }
 
 /// All (pair, image) with centre distance < `r_i + r_j + extra`.
@@ -54,7 +84,9 @@ pub fn periodic_pairs(pos: &[[f64; 3]], radii: &[f64], edges: [f64; 3], extra: f
     // Keep the grid at most ~2 cells per ball (a very polydisperse scene gets coarser cells).
     let max_cells_axis = ((2 * n) as f64).cbrt().ceil().max(1.0) as usize;
     for k in 0..3 {
-        nc[k] = ((edges[k] / cut).floor() as usize).clamp(1, max_cells_axis.max(1));
+        // Cells of half the cutoff (m = 2): the scanned shell is 2.5 cutoffs wide instead of
+        // 3, i.e. ~40 % fewer candidate pairs (measured: the list rebuild dominated).
+        nc[k] = ((edges[k] * CELLS_PER_CUTOFF / cut).floor() as usize).clamp(1, max_cells_axis.max(1));
         w[k] = edges[k] / nc[k] as f64;
         m[k] = ((cut / w[k]).ceil() as i64).max(1);
     }
@@ -88,68 +120,88 @@ pub fn periodic_pairs(pos: &[[f64; 3]], radii: &[f64], edges: [f64; 3], extra: f
     // neighbour cell, offset 0 only j > i. Otherwise a full shell with the i ≤ j filter.
     let half = (0..3).all(|k| nc[k] as i64 > 2 * m[k]);
     // Balls sorted by cell, with their data contiguous.
-    let cdata: Vec<[f64; 4]> = items
+    let cdata: Vec<Candidate> = items
         .iter()
         .map(|&j| {
             let p = pos[j as usize];
-            [p[0], p[1], p[2], radii[j as usize]]
+            Candidate {
+                p,
+                r: radii[j as usize],
+                j,
+            }
         })
         .collect();
-    let scan = |i: usize, out: &mut Vec<PairImage>| {
-        let c = cells[i];
+    // Per axis: (cell + offset) → (wrapped cell, image shift), without integer division.
+    let wrap_tables: Vec<Vec<(usize, i32)>> = (0..2)
+        .map(|k| {
+            let (n_k, m_k) = (nc[k] as i64, m[k]);
+            (0..n_k)
+                .flat_map(|c| (-m_k..=m_k).map(move |o| c + o))
+                .map(|g| (g.rem_euclid(n_k) as usize, g.div_euclid(n_k) as i32))
+                .collect()
+        })
+        .collect();
+    let rows = shell_rows(m, half);
+    let nz = nc[2] as i64;
+    // Candidates of the cells with linear indices la..=lb, all at image `shift` of ball i.
+    let visit = |i: usize, la: usize, lb: usize, shift: [i32; 3], centre: bool, out: &mut Vec<PairImage>| {
         let pi = pos[i];
         let ri = radii[i];
-        for ox in -m[0]..=m[0] {
-            let gx = c[0] as i64 + ox;
-            let (cx, sx) = (gx.rem_euclid(nc[0] as i64), gx.div_euclid(nc[0] as i64));
-            for oy in -m[1]..=m[1] {
-                let gy = c[1] as i64 + oy;
-                let (cy, sy) = (gy.rem_euclid(nc[1] as i64), gy.div_euclid(nc[1] as i64));
-                for oz in -m[2]..=m[2] {
-                    let o = [ox as i32, oy as i32, oz as i32];
-                    if half && !(o == [0, 0, 0] || lex_positive(o)) {
-                        continue;
+        let off = [
+            shift[0] as f64 * edges[0] - pi[0],
+            shift[1] as f64 * edges[1] - pi[1],
+            shift[2] as f64 * edges[2] - pi[2],
+        ];
+        let self_image_ok = lex_positive(shift);
+        for q in &cdata[start[la] as usize..start[lb + 1] as usize] {
+            let ju = q.j as usize;
+            let keep = if half {
+                !centre || ju > i
+            } else {
+                ju > i || (ju == i && self_image_ok)
+            };
+            if !keep {
+                continue;
+            }
+            let d = [q.p[0] + off[0], q.p[1] + off[1], q.p[2] + off[2]];
+            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            let rc = ri + q.r + extra;
+            if d2 < rc * rc {
+                out.push(if ju >= i {
+                    PairImage {
+                        i: i as u32,
+                        j: q.j,
+                        shift,
                     }
-                    let gz = c[2] as i64 + oz;
-                    let (cz, sz) = (gz.rem_euclid(nc[2] as i64), gz.div_euclid(nc[2] as i64));
-                    let shift = [sx as i32, sy as i32, sz as i32];
-                    let l = lin([cx as usize, cy as usize, cz as usize]);
-                    let off = [
-                        sx as f64 * edges[0] - pi[0],
-                        sy as f64 * edges[1] - pi[1],
-                        sz as f64 * edges[2] - pi[2],
-                    ];
-                    let (a, b) = (start[l] as usize, start[l + 1] as usize);
-                    for (q, &j) in cdata[a..b].iter().zip(&items[a..b]) {
-                        let ju = j as usize;
-                        let keep = if half {
-                            o != [0, 0, 0] || ju > i
-                        } else {
-                            ju > i || (ju == i && lex_positive(shift))
-                        };
-                        if !keep {
-                            continue;
-                        }
-                        let d = [q[0] + off[0], q[1] + off[1], q[2] + off[2]];
-                        let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                        let rc = ri + q[3] + extra;
-                        if d2 < rc * rc {
-                            out.push(if ju >= i {
-                                PairImage {
-                                    i: i as u32,
-                                    j,
-                                    shift,
-                                }
-                            } else {
-                                PairImage {
-                                    i: j,
-                                    j: i as u32,
-                                    shift: [-shift[0], -shift[1], -shift[2]],
-                                }
-                            });
-                        }
+                } else {
+                    PairImage {
+                        i: q.j,
+                        j: i as u32,
+                        shift: [-shift[0], -shift[1], -shift[2]],
                     }
-                }
+                });
+            }
+        }
+    };
+    let scan = |i: usize, out: &mut Vec<PairImage>| {
+        let c = cells[i];
+        if half {
+            let l = lin(c);
+            visit(i, l, l, [0; 3], true, out);
+        }
+        for row in &rows {
+            let (cx, sx) = wrap_tables[0][c[0] * (2 * m[0] as usize + 1) + (row[0] + m[0]) as usize];
+            let (cy, sy) = wrap_tables[1][c[1] * (2 * m[1] as usize + 1) + (row[1] + m[1]) as usize];
+            let base = lin([cx, cy, 0]);
+            // Split the z range into runs of one image shift each (bounded: g advances).
+            let (mut g, end) = (c[2] as i64 + row[2], c[2] as i64 + row[3]);
+            while g <= end {
+                let sz = g.div_euclid(nz);
+                let run_end = end.min((sz + 1) * nz - 1);
+                let cz = g.rem_euclid(nz) as usize;
+                let len = (run_end - g) as usize;
+                visit(i, base + cz, base + cz + len, [sx, sy, sz as i32], false, out);
+                g = run_end + 1;
             }
         }
     };

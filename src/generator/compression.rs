@@ -42,7 +42,9 @@ impl Default for CompressionOptions {
         Self {
             jump_fraction: 1.0,
             step: 0.01,
-            step_rel_tol: 1e-3,
+            // Intermediate states only feed the porosity extrapolation and the start of the
+            // tight trials: 1e-2 moves their porosity by ~1e-6 and saves ~15 % of iterations.
+            step_rel_tol: 1e-2,
             final_rel_tol: 5e-7,
             max_steps: 10_000,
             max_bisections: 60,

@@ -87,7 +87,9 @@ impl System {
             pos,
             radii,
             edge,
-            skin: 0.3,
+            // 0.5 rather than 0.3: about half the list rebuilds (a rebuild costs ~5 force
+            // evaluations) for a few more non-contact pairs, which cost little.
+            skin: 0.5,
             solver,
             pairs: Vec::new(),
             slots: Vec::new(),
@@ -401,6 +403,23 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+/// q += a·x, then (in the same pass over memory) dot(next, q) if `next` is given, else 0.
+/// The dot is summed in index order, so it is bit-identical to a separate [`dot`].
+fn axpy_then_dot(q: &mut [f64], a: f64, x: &[f64], next: Option<&[f64]>) -> f64 {
+    match next {
+        Some(n) => q.iter_mut().zip(x).zip(n).fold(-0.0, |acc, ((qk, xk), nk)| {
+            *qk += a * xk;
+            acc + nk * *qk
+        }),
+        None => {
+            for (qk, xk) in q.iter_mut().zip(x) {
+                *qk += a * xk;
+            }
+            0.0
+        }
+    }
+}
+
 fn max_disp(d: &[[f64; 3]]) -> f64 {
     d.iter()
         .map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
@@ -451,12 +470,11 @@ pub fn lbfgs(sys: &mut System, o: &MinOptions) -> MinResult {
                 *qk = -gk;
             }
             let k = s_hist.len();
+            let mut sq = if k > 0 { dot(&s_hist[k - 1], q) } else { 0.0 };
             for h in (0..k).rev() {
-                let a = rho[h] * dot(&s_hist[h], q);
+                let a = rho[h] * sq;
                 alpha_buf[h] = a;
-                for (qk, yk) in q.iter_mut().zip(&y_hist[h]) {
-                    *qk -= a * yk;
-                }
+                sq = axpy_then_dot(q, -a, &y_hist[h], h.checked_sub(1).map(|p| &s_hist[p][..]));
             }
             if o.precondition {
                 let gamma = if k > 0 {
@@ -482,11 +500,11 @@ pub fn lbfgs(sys: &mut System, o: &MinOptions) -> MinResult {
                     *qk *= gamma;
                 }
             }
+            let mut yq = if k > 0 { dot(&y_hist[0], q) } else { 0.0 };
             for h in 0..k {
-                let b = rho[h] * dot(&y_hist[h], q);
-                for (qk, sk) in q.iter_mut().zip(&s_hist[h]) {
-                    *qk += (alpha_buf[h] - b) * sk;
-                }
+                let b = rho[h] * yq;
+                let next = y_hist.get(h + 1).map(|v| &v[..]);
+                yq = axpy_then_dot(q, alpha_buf[h] - b, &s_hist[h], next);
             }
         }
         let mut gd = dot(g.as_flattened(), d.as_flattened());
