@@ -11,3 +11,8 @@ if [ ${#need_apt[@]} -gt 0 ]; then
   apt-get install -y -q --no-install-recommends "${need_apt[@]}"
 fi
 command -v cargo >/dev/null 2>&1 || { echo "setup: cargo (rustup) is required" >&2; exit 1; }
+# STEP exporter acceptance tests (plugins/step/tests/external.rs): OpenCASCADE and gmsh wheels.
+python3 -c 'import OCP, gmsh' 2>/dev/null || pip install --quiet cadquery-ocp gmsh
+# STL exporter acceptance tests (plugins/stl/tests/external.rs): admesh and trimesh.
+command -v admesh >/dev/null 2>&1 || { export DEBIAN_FRONTEND=noninteractive; apt-get update -q && apt-get install -y -q admesh; }
+python3 -c 'import trimesh' 2>/dev/null || pip install --quiet trimesh

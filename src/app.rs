@@ -101,7 +101,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<Status> {
     // 4. Exports, each checked while still pending.
     let options = ExportOptions {
         tolerance: args.tolerance,
-        extra: Default::default(),
+        extra: args.plugin_options(),
     };
     let mut outputs = OutputSet::new();
     let mut externals = Vec::new();

@@ -111,9 +111,56 @@ pub struct RunArgs {
     /// `none`, or `dx,dy,dz` in metres.
     #[arg(long, default_value = "auto", value_parser = crate::brep_stage::parse_origin_shift)]
     pub shift_origin: crate::brep_stage::OriginShift,
+    /// STL: write binary STL (stl_io) instead of ASCII with named patches.
+    #[arg(long)]
+    pub stl_binary: bool,
+    /// STL engine: `default` (tessellate the exact B-rep) or `manifold`.
+    #[arg(long)]
+    pub stl_engine: Option<String>,
+    /// Length unit of STL/STEP files: `m` (default), `mm` or `um`.
+    #[arg(long)]
+    pub units: Option<String>,
+    /// STL: `keep` (default) or `drop` the fluid shells that touch no box side (closed pores).
+    #[arg(long)]
+    pub closed_pores: Option<String>,
+    /// STL: largest triangle edge, metres (besides the tolerance).
+    #[arg(long, value_parser = parse_length)]
+    pub max_edge: Option<f64>,
+    /// STEP: `brep` (the exact fluid and solid, default) or `primitives` (spheres and box).
+    #[arg(long)]
+    pub step_mode: Option<String>,
+    /// STEP: which bodies to write: `fluid`, `solid` or `both` (default).
+    #[arg(long)]
+    pub step_body: Option<String>,
     /// No summary or progress on stderr.
     #[arg(short, long)]
     pub quiet: bool,
+}
+
+impl RunArgs {
+    /// The format-specific options, by the names the plugins read (`ExportOptions::extra`).
+    pub fn plugin_options(&self) -> std::collections::BTreeMap<String, String> {
+        let mut m = std::collections::BTreeMap::new();
+        if self.stl_binary {
+            m.insert("stl-binary".to_string(), "true".to_string());
+        }
+        let named = [
+            ("stl-engine", &self.stl_engine),
+            ("units", &self.units),
+            ("closed-pores", &self.closed_pores),
+            ("step-mode", &self.step_mode),
+            ("step-body", &self.step_body),
+        ];
+        for (k, v) in named {
+            if let Some(v) = v {
+                m.insert(k.to_string(), v.clone());
+            }
+        }
+        if let Some(e) = self.max_edge {
+            m.insert("max-edge".to_string(), format!("{e:e}"));
+        }
+        m
+    }
 }
 
 /// Parse a length in metres with an optional unit suffix (`m`, `mm`, `um`, `µm`).
@@ -141,9 +188,15 @@ pub fn parse_length(s: &str) -> Result<f64, String> {
 
 /// Parse a length that may be zero (a standard deviation).
 pub fn parse_spread(s: &str) -> Result<f64, String> {
-    match s.trim().trim_end_matches(['m', 'u', 'µ']).parse::<f64>() {
-        Ok(v) if v == 0.0 => Ok(0.0),
-        _ => parse_length(s),
+    let zero = s
+        .trim()
+        .trim_end_matches(['m', 'u', 'µ'])
+        .parse::<f64>()
+        .is_ok_and(|v| v == 0.0);
+    if zero {
+        Ok(0.0)
+    } else {
+        parse_length(s)
     }
 }
 

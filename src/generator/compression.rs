@@ -15,7 +15,7 @@
 //!    the larger box's relaxed state and relaxed tightly (≤ `final_rel_tol`), until
 //!    |porosity − target| ≤ tol.
 
-use super::minimise::{minimise, MinOptions, MinResult, Minimiser, System};
+use super::minimise::{minimise, MinOptions, MinResult, Minimiser, Potential, System};
 use super::{GenerateError, Progress, Stage};
 use std::time::Instant;
 
@@ -25,7 +25,11 @@ pub const JAMMING_GUARD: f64 = 0.6;
 /// Knobs of the compression (defaults chosen by measurement; see the module docs).
 #[derive(Debug, Clone, Copy, serde::Serialize)]
 pub struct CompressionOptions {
+    /// Sum fraction of the overlap-removal stage (harmonic soft spheres, below jamming)
+    /// before the jump with the true law; 0 disables it.
+    pub pre_fraction: f64,
     pub jump_fraction: f64,
+
     pub step: f64,
     pub step_rel_tol: f64,
     pub final_rel_tol: f64,
@@ -40,7 +44,9 @@ pub struct CompressionOptions {
 impl Default for CompressionOptions {
     fn default() -> Self {
         Self {
+            pre_fraction: 0.6,
             jump_fraction: 1.0,
+
             step: 0.01,
             // Intermediate states only feed the porosity extrapolation and the start of the
             // tight trials: 1e-2 moves their porosity by ~1e-6 and saves ~15 % of iterations.
@@ -84,14 +90,32 @@ fn relax(
     abs_tol: f64,
     rep: &mut CompressionReport,
 ) -> MinResult {
+    // Measured: the preconditioner speeds up the tight final relaxations (3× fewer
+    // iterations) but slows the large rearrangements after a jump; use it for the former.
+    relax_with(
+        sys,
+        opts,
+        rel_tol,
+        abs_tol,
+        opts.precondition && rel_tol <= 1e-4,
+        rep,
+    )
+}
+
+fn relax_with(
+    sys: &mut System,
+    opts: &CompressionOptions,
+    rel_tol: f64,
+    abs_tol: f64,
+    precondition: bool,
+    rep: &mut CompressionReport,
+) -> MinResult {
     let t = Instant::now();
     let o = MinOptions {
         rel_tol,
         abs_tol,
         max_iter: opts.max_iter_per_relax,
-        // Measured: the preconditioner speeds up the tight final relaxations (3× fewer
-        // iterations) but slows the large rearrangements after a jump; use it for the former.
-        precondition: opts.precondition && rel_tol <= 1e-4,
+        precondition,
         ..MinOptions::default()
     };
     let r = minimise(sys, opts.minimiser, &o);
@@ -152,6 +176,28 @@ pub fn compress(
         )));
     }
     // The current relaxed state's measured porosity (None: not measured, φ < target).
+    if opts.pre_fraction > phi && opts.pre_fraction < target {
+        // Stage 0: remove the overlaps of the affinely compressed placement with harmonic
+        // soft spheres (cheap, uniformly stiff; below jamming the zero-overlap state is a
+        // minimum of any repulsive potential). The jump with the true law then starts from
+        // a dense, overlap-free packing instead of a gas.
+        sys.rescale(edge_at(opts.pre_fraction));
+        phi = opts.pre_fraction;
+        rep.compression_steps += 1;
+        sys.potential = Potential::Harmonic;
+        let r = relax_with(sys, opts, 0.0, abs_loose, false, &mut rep);
+        sys.potential = Potential::Chan;
+        progress(Progress {
+            stage: Stage::Compression,
+            step: rep.compression_steps,
+            box_edge_m: sys.edge * scale_m,
+            sum_fraction: phi,
+            porosity: None,
+            max_force_ratio: 0.0,
+            unbalanced_force: r.last.unbalanced(),
+            minimiser_iterations: rep.minimiser_iterations,
+        });
+    }
     let mut cur_p: Option<f64> = None;
     let mut prev_measured: Option<(f64, f64)> = None;
     let mut hi_state: Vec<[f64; 3]>;

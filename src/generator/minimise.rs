@@ -57,6 +57,17 @@ impl Eval {
     }
 }
 
+/// Pair potential the minimiser sees.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum Potential {
+    /// The Chan bubble law ([`pair_scaled`], with its C¹ extension).
+    Chan,
+    /// Harmonic soft spheres, f = δ, U = δ²/2 (scaled): no Lambert W, uniform stiffness.
+    /// Only for removing overlaps below jamming, where the zero-energy minimum is the same
+    /// for any repulsive potential.
+    Harmonic,
+}
+
 /// The particle system in scaled units.
 pub struct System {
     /// Centres (unwrapped while minimising; [`System::wrap`] folds them).
@@ -65,6 +76,7 @@ pub struct System {
     pub edge: f64,
     pub skin: f64,
     pub solver: ContactSolver,
+    pub potential: Potential,
     pairs: Vec<Pair>,
     slots: Vec<Slot>,
     ref_pos: Vec<[f64; 3]>,
@@ -91,6 +103,7 @@ impl System {
             // evaluations) for a few more non-contact pairs, which cost little.
             skin: 0.5,
             solver,
+            potential: Potential::Chan,
             pairs: Vec::new(),
             slots: Vec::new(),
             ref_pos: Vec::new(),
@@ -207,6 +220,7 @@ impl System {
         self.evaluations += 1;
         let pos = &self.pos;
         let solver = self.solver;
+        let harmonic = self.potential == Potential::Harmonic;
         let one = |p: &Pair, s: &mut Slot| {
             let a = pos[p.i as usize];
             let b = pos[p.j as usize];
@@ -222,6 +236,17 @@ impl System {
             }
             let dist = d2.sqrt();
             let delta = p.rsum - dist;
+            if harmonic {
+                let inv = if dist > 0.0 { delta / dist } else { 0.0 };
+                *s = Slot {
+                    fv: [d[0] * inv, d[1] * inv, d[2] * inv],
+                    f: delta,
+                    u: 0.5 * delta * delta,
+                    ratio: 0.0,
+                    k: 1.0,
+                };
+                return;
+            }
             let mut lf = f64::INFINITY;
             let (f, u) = match solver {
                 ContactSolver::ClosedForm => pair_scaled(delta, p.rbar, |t| {

@@ -17,6 +17,9 @@ fn bench() {
         .collect();
     let mut o = CompressionOptions::default();
     let env = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f64>().unwrap());
+    if let Some(v) = env("BENCH_PRE") {
+        o.pre_fraction = v;
+    }
     if let Some(v) = env("BENCH_JUMP") {
         o.jump_fraction = v;
     }

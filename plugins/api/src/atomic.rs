@@ -24,9 +24,15 @@ impl PendingFile {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        let temp = tempfile::Builder::new()
-            .prefix(".foamexport-")
-            .suffix(".part")
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(".foamexport-").suffix(".part");
+        // Outputs are ordinary user files, not secrets: rw-r--r-- rather than tempfile's 0600.
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            builder.permissions(std::fs::Permissions::from_mode(0o644));
+        }
+        let temp = builder
             .tempfile_in(&dir)
             .map_err(|e| PluginError::io(target, e))?;
         {
@@ -118,6 +124,19 @@ mod tests {
         set.push(PendingFile::from_bytes(&target, b"hello").unwrap());
         set.commit().unwrap();
         assert_eq!(std::fs::read(&target).unwrap(), b"hello");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn committed_files_are_world_readable() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("a.txt");
+        PendingFile::from_bytes(&target, b"x").unwrap().commit().unwrap();
+        assert_eq!(
+            std::fs::metadata(&target).unwrap().permissions().mode() & 0o777,
+            0o644
+        );
     }
 
     #[test]

@@ -1,11 +1,441 @@
-//! foamexport-stl (being written): no exporter registered yet, so `--format stl` reports
-//! "not available yet".
+//! # foamexport-stl
+//!
+//! STL exporter (`--format stl`): writes `PREFIX_fluid.stl` and `PREFIX_solid.stl`, the fluid
+//! F = union ∩ box and the solid S = box \ F, as two closed, consistently oriented
+//! 2-manifolds, by tessellating the exact B-rep of `foamexport-brep` (see `docs/stl.md`).
+//!
+//! **Units.** Inside the crate everything is in metres (the scene's unit). `units` only
+//! scales the written coordinates.
+//!
+//! **Options** (`ExportOptions`):
+//! * `tolerance` (metres): largest distance of any triangle from the exact surface;
+//!   default `1e-3 × mean radius`.
+//! * `extra["max-edge"]` (metres): also cap every edge length.
+//! * `extra["stl-binary"]` = `true`: binary STL (f32, via `stl_io`) instead of ASCII.
+//! * `extra["units"]` = `m` (default) | `mm` | `um`.
+//! * `extra["closed-pores"]` = `keep` (default) | `drop`: drop the fluid shells that touch no
+//!   box side (isolated closed pores; the solid is then solid there too).
+//! * `extra["stl-engine"]` = `exact` (default); `manifold` is not implemented in this build.
+//!
+//! Every export is checked from the written bytes before it is committed (see [`check`]).
 
-use foamexport_api::{Exporter, Reader};
+pub mod assemble;
+mod cdt;
+pub mod check;
+mod discretise;
+mod face_mesh;
+mod geom;
+mod periodic;
+mod plane_face;
+mod sphere_patch;
+pub mod write;
+
+use assemble::{region_mesh, tessellate, RegionMesh, Tessellation};
+use foamexport_api::plugin::output_path;
+use foamexport_api::{
+    CheckOutcome, ExportOptions, Exporter, OutputSet, PendingFile, PluginError, Reader, Scene,
+};
+use foamexport_brep::{Brep, BrepOptions, FaceKind};
+use std::collections::{BTreeMap, HashSet};
+use std::path::{Path, PathBuf};
+
+/// Errors of the STL exporter.
+#[derive(Debug, thiserror::Error)]
+pub enum StlError {
+    /// A bad option value.
+    #[error("stl: option {name} = {value:?}: {message}")]
+    BadOption {
+        /// Option name.
+        name: String,
+        /// Its value.
+        value: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The scene cannot be exported.
+    #[error("stl: {0}")]
+    BadScene(String),
+    /// An edge could not be discretised.
+    #[error("stl: edge {edge}: {message}")]
+    Edge {
+        /// Edge id.
+        edge: usize,
+        /// What went wrong.
+        message: String,
+    },
+    /// A face could not be triangulated.
+    #[error("stl: face {face} ({surface}) cannot be triangulated: {message}")]
+    Face {
+        /// Face id in the B-rep.
+        face: usize,
+        /// Its surface, described.
+        surface: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// More nodes than 32-bit ids allow.
+    #[error("stl: {0} nodes: too many for this exporter (lower the tolerance demand)")]
+    TooLarge(usize),
+}
+
+impl From<StlError> for PluginError {
+    fn from(e: StlError) -> Self {
+        PluginError::BadInput(e.to_string())
+    }
+}
+
+/// Length unit of the written files.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Units {
+    /// Metres.
+    M,
+    /// Millimetres.
+    Mm,
+    /// Micrometres.
+    Um,
+}
+
+impl Units {
+    /// Factor from metres to this unit.
+    pub fn factor(self) -> f64 {
+        match self {
+            Units::M => 1.0,
+            Units::Mm => 1e3,
+            Units::Um => 1e6,
+        }
+    }
+}
+
+/// Resolved export settings.
+#[derive(Debug, Clone)]
+pub struct Settings {
+    /// Tolerance, metres.
+    pub tolerance: f64,
+    /// Edge cap, metres.
+    pub max_edge: Option<f64>,
+    /// Binary output.
+    pub binary: bool,
+    /// Units of the files.
+    pub units: Units,
+    /// Drop isolated closed pores.
+    pub drop_closed_pores: bool,
+    /// Run in parallel (rayon's current pool).
+    pub parallel: bool,
+}
+
+fn bad(name: &str, value: &str, message: &str) -> StlError {
+    StlError::BadOption {
+        name: name.into(),
+        value: value.into(),
+        message: message.into(),
+    }
+}
+
+/// Default tolerance: `5e-3 × mean radius` (metres). The inscribed surface then loses about
+/// 0.2 % of the fluid volume at paper defaults — a few times less than a 32-segment
+/// polyhedral sphere (−2.2 %, NOTES.md §5) — with about 0.7 M triangles per file at N = 400;
+/// `1e-3` would need 3.3 M (about 1 GB of ASCII STL).
+pub fn default_tolerance(scene: &Scene) -> f64 {
+    5e-3 * scene.mean_radius()
+}
+
+/// Resolve `options` for `scene`.
+pub fn settings(scene: &Scene, options: &ExportOptions) -> Result<Settings, StlError> {
+    let tolerance = match options.tolerance {
+        Some(t) if t.is_finite() && t > 0.0 => t,
+        Some(t) => {
+            return Err(bad(
+                "tolerance",
+                &t.to_string(),
+                "must be a positive finite length in metres",
+            ))
+        }
+        None => default_tolerance(scene),
+    };
+    let x = &options.extra;
+    let max_edge = match x.get("max-edge") {
+        None => None,
+        Some(v) => match v.parse::<f64>() {
+            Ok(m) if m.is_finite() && m > 0.0 => Some(m),
+            _ => return Err(bad("max-edge", v, "must be a positive length in metres")),
+        },
+    };
+    let binary = match x.get("stl-binary").map(|s| s.as_str()) {
+        None | Some("false") | Some("0") | Some("no") => false,
+        Some("") | Some("true") | Some("1") | Some("yes") => true,
+        Some(v) => return Err(bad("stl-binary", v, "use true or false")),
+    };
+    let units = match x.get("units").map(|s| s.as_str()) {
+        None | Some("m") => Units::M,
+        Some("mm") => Units::Mm,
+        Some("um") | Some("µm") => Units::Um,
+        Some(v) => return Err(bad("units", v, "use m, mm or um")),
+    };
+    let drop_closed_pores = match x.get("closed-pores").map(|s| s.as_str()) {
+        None | Some("keep") => false,
+        Some("drop") => true,
+        Some(v) => return Err(bad("closed-pores", v, "use keep or drop")),
+    };
+    match x.get("stl-engine").map(|s| s.as_str()) {
+        None | Some("exact") | Some("default") => {}
+        Some("manifold") => {
+            return Err(bad(
+                "stl-engine",
+                "manifold",
+                "the manifold engine is not implemented in this build; use the default (exact) engine",
+            ))
+        }
+        Some(v) => return Err(bad("stl-engine", v, "use exact")),
+    }
+    Ok(Settings {
+        tolerance,
+        max_edge,
+        binary,
+        units,
+        drop_closed_pores,
+        parallel: true,
+    })
+}
+
+/// The meshed pair, before writing.
+#[derive(Debug, Clone)]
+pub struct MeshedPair {
+    /// The B-rep it came from.
+    pub brep: Brep,
+    /// Nodes and per-face triangles.
+    pub tess: Tessellation,
+    /// Fluid triangles.
+    pub fluid: RegionMesh,
+    /// Solid triangles.
+    pub solid: RegionMesh,
+    /// Closed-pore shells dropped, and their faces.
+    pub dropped_shells: usize,
+    /// Faces dropped.
+    pub dropped_faces: HashSet<usize>,
+}
+
+/// Build the B-rep and tessellate both regions.
+pub fn mesh_pair(scene: &Scene, s: &Settings) -> Result<MeshedPair, StlError> {
+    scene.validate().map_err(StlError::BadScene)?;
+    if scene.spheres.is_empty() {
+        return Err(StlError::BadScene(
+            "the scene has no spheres: nothing to export".into(),
+        ));
+    }
+    let brep = Brep::build(
+        scene,
+        &BrepOptions {
+            parallel: s.parallel,
+            ..Default::default()
+        },
+    )
+    .map_err(|e| StlError::BadScene(format!("exact B-rep: {e}")))?;
+    let tess = tessellate(&brep, s.tolerance, s.max_edge, s.parallel)?;
+    let mut dropped_faces = HashSet::new();
+    let mut dropped_shells = 0;
+    if s.drop_closed_pores {
+        for sh in &brep.fluid.shells {
+            let faces: Vec<usize> = sh.faces.iter().map(|&k| brep.fluid.faces[k].0).collect();
+            if faces.iter().all(|&f| brep.faces[f].kind == FaceKind::Interface) {
+                dropped_shells += 1;
+                dropped_faces.extend(faces);
+            }
+        }
+    }
+    let fluid = region_mesh(&tess, &brep.fluid.faces, &dropped_faces);
+    let solid = region_mesh(&tess, &brep.solid.faces, &dropped_faces);
+    Ok(MeshedPair {
+        brep,
+        tess,
+        fluid,
+        solid,
+        dropped_shells,
+        dropped_faces,
+    })
+}
+
+fn write_region(
+    w: &mut dyn std::io::Write,
+    p: &MeshedPair,
+    m: &RegionMesh,
+    s: &Settings,
+) -> std::io::Result<()> {
+    let f = s.units.factor();
+    if s.binary {
+        write::write_binary(w, &p.tess.nodes, m, f)
+    } else {
+        write::write_ascii(w, &p.tess.nodes, m, f)
+    }
+}
+
+/// Signed volume (m³) of the triangles of faces `faces` (stored orientation).
+fn faces_volume(t: &Tessellation, faces: &HashSet<usize>) -> f64 {
+    let mut v = 0.0;
+    let mut ids: Vec<usize> = faces.iter().copied().collect();
+    ids.sort_unstable();
+    for f in ids {
+        for tr in &t.face_tris[f] {
+            let (a, b, c) = (
+                t.nodes[tr[0] as usize],
+                t.nodes[tr[1] as usize],
+                t.nodes[tr[2] as usize],
+            );
+            v += geom::dot(a, geom::cross(b, c)) / 6.0;
+        }
+    }
+    v
+}
+
+/// The STL exporter.
+pub struct StlExporter;
+
+impl Exporter for StlExporter {
+    fn name(&self) -> &'static str {
+        "stl"
+    }
+
+    fn suffixes(&self) -> &'static [&'static str] {
+        &["_fluid.stl", "_solid.stl"]
+    }
+
+    fn export(
+        &self,
+        scene: &Scene,
+        options: &ExportOptions,
+        prefix: &Path,
+        out: &mut OutputSet,
+    ) -> Result<Vec<CheckOutcome>, PluginError> {
+        let s = settings(scene, options)?;
+        scene
+            .validate()
+            .map_err(|e| PluginError::BadInput(format!("stl: {e}")))?;
+        let exact = foamexport_measure::measure(scene)
+            .map_err(|e| PluginError::BadInput(format!("stl: exact measures: {e}")))?;
+        let p = mesh_pair(scene, &s)?;
+        let ft = output_path(prefix, "_fluid.stl");
+        let st = output_path(prefix, "_solid.stl");
+        let fp = PendingFile::write_with(&ft, |w| write_region(w, &p, &p.fluid, &s))?;
+        let sp = PendingFile::write_with(&st, |w| write_region(w, &p, &p.solid, &s))?;
+        let outcomes = check_written(
+            scene,
+            &s,
+            &p,
+            &exact,
+            (&ft, fp.temp_path()),
+            (&st, sp.temp_path()),
+        )?;
+        if let Some(bad) = outcomes.iter().find(|o| !o.passed) {
+            return Err(PluginError::CheckFailed(format!(
+                "{}: {}: {}",
+                bad.name,
+                bad.file.display(),
+                bad.message
+            )));
+        }
+        out.push(fp);
+        out.push(sp);
+        Ok(outcomes)
+    }
+
+    fn check(&self, files: &[PathBuf], _options: &ExportOptions) -> Result<Vec<CheckOutcome>, PluginError> {
+        let (f, s) = check::split_pair(files).ok_or_else(|| {
+            PluginError::BadInput("stl check needs the pair PREFIX_fluid.stl and PREFIX_solid.stl".into())
+        })?;
+        check::check_pair(&f, &s).map_err(PluginError::BadInput)
+    }
+}
+
+/// Check the pending pair (`(target, temp)` paths) against the exact measures.
+fn check_written(
+    _scene: &Scene,
+    s: &Settings,
+    p: &MeshedPair,
+    exact: &foamexport_measure::UnionMeasures,
+    fluid: (&Path, &Path),
+    solid: (&Path, &Path),
+) -> Result<Vec<CheckOutcome>, PluginError> {
+    let rd = |x: &Path, t: &Path| {
+        check::read_stl(t)
+            .map_err(|e| PluginError::CheckFailed(format!("{}: does not read back: {e}", x.display())))
+    };
+    let (mf, ms) = rayon::join(|| rd(fluid.0, fluid.1), || rd(solid.0, solid.1));
+    let (mf, ms) = (mf?, ms?);
+    let (ff, fs) = rayon::join(|| check::figures(&mf, true), || check::figures(&ms, true));
+    let b = p.brep.periodic_box;
+    let k = s.units.factor();
+    let mut lo = [0.0; 3];
+    let mut hi = [0.0; 3];
+    for a in 0..3 {
+        let (l, h) = (b.origin[a], b.origin[a] + b.edges[a]);
+        lo[a] = if s.binary { (l * k) as f32 as f64 } else { l * k };
+        hi[a] = if s.binary { (h * k) as f32 as f64 } else { h * k };
+    }
+    let mut out = vec![
+        check::manifold_outcome(fluid.0, &ff),
+        check::manifold_outcome(solid.0, &fs),
+        check::periodic_outcome(fluid.0, &mf, lo, hi),
+        check::periodic_outcome(solid.0, &ms, lo, hi),
+    ];
+    out.extend(check::pair_outcomes((fluid.0, &mf, &ff), (solid.0, &ms, &fs)));
+    // Exact volumes: the mesh is inscribed, every point within `tol` of the exact surface,
+    // so |V_mesh − V_exact| ≤ tol · A_interface (5 % margin for the area of the mesh vs the
+    // exact one), plus the B-rep's tangency-policy bound, plus f32 rounding for binary.
+    let k3 = k * k * k;
+    let dropped = faces_volume(&p.tess, &p.dropped_faces);
+    let vf_exact = exact.union_volume;
+    let vs_exact = exact.box_volume - exact.union_volume;
+    let f32_term = if s.binary {
+        4.0 * f32::EPSILON as f64 * exact.interface_area * b.min_edge()
+    } else {
+        0.0
+    };
+    let bound = s.tolerance * exact.interface_area * 1.05
+        + p.brep.stats.volume_change_bound
+        + 1e-12 * exact.box_volume
+        + f32_term;
+    for (path, fig, vx, extra, name) in [
+        (fluid.0, &ff, vf_exact, dropped, "fluid"),
+        (solid.0, &fs, vs_exact, -dropped, "solid"),
+    ] {
+        let vm = fig.volume / k3 + extra;
+        let err = vm - vx;
+        let mut f = BTreeMap::new();
+        f.insert("mesh_volume_m3".into(), fig.volume / k3);
+        f.insert("exact_volume_m3".into(), vx);
+        f.insert("error_m3".into(), err);
+        f.insert("relative_error".into(), err / vx);
+        f.insert("bound_m3".into(), bound);
+        f.insert("tolerance_m".into(), s.tolerance);
+        f.insert("interface_area_exact_m2".into(), exact.interface_area);
+        f.insert("dropped_closed_pores".into(), p.dropped_shells as f64);
+        f.insert("dropped_volume_m3".into(), dropped);
+        let passed = err.abs() <= bound;
+        out.push(CheckOutcome {
+            name: "stl-volume".into(),
+            file: path.to_path_buf(),
+            passed,
+            figures: f,
+            message: format!(
+                "{name}: mesh {:e} m³ vs exact {:e} m³: error {:+.3e} m³ ({:+.2e} relative), bound tol·A·1.05 + policy = {:.3e} m³{}",
+                fig.volume / k3,
+                vx,
+                err,
+                err / vx,
+                bound,
+                if p.dropped_shells > 0 {
+                    format!("; {} closed pore shell(s) of {:e} m³ dropped", p.dropped_shells, dropped)
+                } else {
+                    String::new()
+                }
+            ),
+        });
+    }
+    Ok(out)
+}
 
 /// The exporters this crate provides.
 pub fn exporters() -> Vec<Box<dyn Exporter>> {
-    Vec::new()
+    vec![Box::new(StlExporter)]
 }
 
 /// The readers this crate provides.

@@ -1,0 +1,237 @@
+//! Constrained Delaunay triangulation of a face in a 2D chart (spade), shared by the
+//! spherical and the planar faces.
+//!
+//! The boundary nodes are inserted in order and the loops added as constraint edges; a node
+//! that merges with another one, a constraint that crosses another or passes through a
+//! node is an error (the face cannot be triangulated with the shared boundary). Triangles
+//! inside the face are found by parity: the outer (infinite) face is outside, and crossing
+//! a constraint edge flips inside/outside — the chart's pole is chosen outside the face, so
+//! this holds for any number of loops. Refinement only inserts points strictly inside
+//! triangles of the face (their chart centroid), so constraint edges are never split.
+
+use spade::handles::FixedVertexHandle;
+use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+
+/// Why a face could not be set up: a message and the boundary chords (local node pairs)
+/// involved, which the caller may refine (more points on those B-rep edges) and retry.
+#[derive(Debug, Clone)]
+pub(crate) struct CdtFail {
+    /// What went wrong.
+    pub message: String,
+    /// Chords involved (empty: not fixable by refining edges).
+    pub chords: Vec<[usize; 2]>,
+}
+
+impl CdtFail {
+    pub fn msg(message: String) -> Self {
+        Self {
+            message,
+            chords: Vec::new(),
+        }
+    }
+}
+
+fn o2(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
+    let k = |p: [f64; 2]| robust::Coord { x: p[0], y: p[1] };
+    robust::orient2d(k(a), k(b), k(c))
+}
+
+/// Chords of `loops` that cross chord a–b (brute force; only called on failure).
+fn crossing_chords(chart: &[[f64; 2]], loops: &[Vec<usize>], a: usize, b: usize) -> Vec<[usize; 2]> {
+    let mut out = Vec::new();
+    for lp in loops {
+        for k in 0..lp.len() {
+            let (c, d) = (lp[k], lp[(k + 1) % lp.len()]);
+            if [a, b].contains(&c) || [a, b].contains(&d) {
+                continue;
+            }
+            let (pa, pb, pc, pd) = (chart[a], chart[b], chart[c], chart[d]);
+            let s1 = o2(pa, pb, pc) * o2(pa, pb, pd);
+            let s2 = o2(pc, pd, pa) * o2(pc, pd, pb);
+            if s1 <= 0.0 && s2 <= 0.0 {
+                out.push([c, d]);
+            }
+        }
+    }
+    out
+}
+
+/// A face triangulation in a chart with 3D positions per vertex.
+pub(crate) struct FaceCdt {
+    cdt: ConstrainedDelaunayTriangulation<Point2<f64>>,
+    /// 3D position (metres) per spade vertex index.
+    pub pos: Vec<[f64; 3]>,
+    /// Side bit set per spade vertex (boundary nodes only; 0 for Steiner points).
+    pub sides: Vec<u8>,
+    /// Number of boundary nodes (vertex indices below this are boundary nodes).
+    pub n_boundary: usize,
+}
+
+impl FaceCdt {
+    /// Insert the boundary nodes (`chart` and `pos` per local node) and the loops (cycles
+    /// of local node indices) as constraints.
+    pub fn new(
+        chart: &[[f64; 2]],
+        pos: Vec<[f64; 3]>,
+        sides: Vec<u8>,
+        loops: &[Vec<usize>],
+    ) -> Result<Self, CdtFail> {
+        let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
+        for (i, c) in chart.iter().enumerate() {
+            let h = cdt.insert(Point2::new(c[0], c[1])).map_err(|e| {
+                CdtFail::msg(format!(
+                    "boundary node {i} has an invalid chart position {c:?}: {e:?}"
+                ))
+            })?;
+            if h.index() != i {
+                return Err(CdtFail::msg(format!(
+                    "boundary nodes {} and {i} coincide in the chart (a sliver edge shorter than the chart resolution)",
+                    h.index()
+                )));
+            }
+        }
+        for (li, lp) in loops.iter().enumerate() {
+            if lp.len() < 3 {
+                return Err(CdtFail::msg(format!("loop {li} has only {} nodes", lp.len())));
+            }
+            for k in 0..lp.len() {
+                let (a, b) = (lp[k], lp[(k + 1) % lp.len()]);
+                if a == b {
+                    return Err(CdtFail::msg(format!("loop {li} repeats node {a}")));
+                }
+                let (ha, hb) = (FixedVertexHandle::from_index(a), FixedVertexHandle::from_index(b));
+                if cdt.exists_constraint(ha, hb) {
+                    continue;
+                }
+                if !cdt.can_add_constraint(ha, hb) {
+                    let mut chords = vec![[a, b]];
+                    chords.extend(crossing_chords(chart, loops, a, b));
+                    return Err(CdtFail {
+                        message: format!("loop {li}: boundary edge {a}-{b} crosses another boundary edge"),
+                        chords,
+                    });
+                }
+                cdt.add_constraint(ha, hb);
+                if !cdt.exists_constraint(ha, hb) {
+                    return Err(CdtFail {
+                        message: format!(
+                            "loop {li}: boundary edge {a}-{b} passes through another boundary node"
+                        ),
+                        chords: vec![[a, b]],
+                    });
+                }
+            }
+        }
+        Ok(Self {
+            cdt,
+            pos,
+            sides,
+            n_boundary: chart.len(),
+        })
+    }
+
+    /// Triangles inside the face, counter-clockwise in the chart (local vertex indices),
+    /// with their chart positions.
+    pub fn inner(&self) -> Vec<([usize; 3], [[f64; 2]; 3])> {
+        let nf = self.cdt.num_all_faces();
+        let mut state = vec![0u8; nf]; // 0 unknown, 1 outside, 2 inside
+        let mut stack = Vec::new();
+        for e in self.cdt.convex_hull() {
+            let inner = if e.face().is_outer() {
+                e.rev().face()
+            } else {
+                e.face()
+            };
+            if let Some(f) = inner.as_inner() {
+                let s = if self.cdt.is_constraint_edge(e.fix().as_undirected()) {
+                    2
+                } else {
+                    1
+                };
+                if state[f.fix().index()] == 0 {
+                    state[f.fix().index()] = s;
+                    stack.push(f.fix());
+                }
+            }
+        }
+        while let Some(f) = stack.pop() {
+            let s = state[f.index()];
+            for e in self.cdt.face(f).adjacent_edges() {
+                let Some(nb) = e.rev().face().as_inner() else {
+                    continue;
+                };
+                let ni = nb.fix().index();
+                if state[ni] != 0 {
+                    continue;
+                }
+                let flip = self.cdt.is_constraint_edge(e.fix().as_undirected());
+                state[ni] = if flip { 3 - s } else { s };
+                stack.push(nb.fix());
+            }
+        }
+        self.cdt
+            .inner_faces()
+            .filter(|f| state[f.fix().index()] == 2)
+            .map(|f| {
+                let v = f.vertices();
+                let ids = [v[0].fix().index(), v[1].fix().index(), v[2].fix().index()];
+                let pts = [
+                    [v[0].position().x, v[0].position().y],
+                    [v[1].position().x, v[1].position().y],
+                    [v[2].position().x, v[2].position().y],
+                ];
+                (ids, pts)
+            })
+            .collect()
+    }
+
+    /// Refine: while a triangle is `bad`, insert its chart centroid (lifted to 3D by
+    /// `lift`). At most `max_passes` passes and `max_points` Steiner points; returns the
+    /// number of bad triangles left.
+    pub fn refine(
+        &mut self,
+        bad: impl Fn(&[[f64; 3]; 3], [u8; 3]) -> bool,
+        lift: impl Fn([f64; 2]) -> [f64; 3],
+        max_passes: usize,
+        max_points: usize,
+    ) -> Result<usize, String> {
+        let mut left = 0;
+        for _ in 0..max_passes {
+            let mut todo = Vec::new();
+            for (ids, c) in self.inner() {
+                let p = [self.pos[ids[0]], self.pos[ids[1]], self.pos[ids[2]]];
+                let s = [self.sides[ids[0]], self.sides[ids[1]], self.sides[ids[2]]];
+                if bad(&p, s) {
+                    todo.push([
+                        (c[0][0] + c[1][0] + c[2][0]) / 3.0,
+                        (c[0][1] + c[1][1] + c[2][1]) / 3.0,
+                    ]);
+                }
+            }
+            left = todo.len();
+            if todo.is_empty() {
+                return Ok(0);
+            }
+            if self.pos.len() + todo.len() > max_points {
+                return Ok(left);
+            }
+            let nc = self.cdt.num_constraints();
+            for q in todo {
+                let before = self.cdt.num_vertices();
+                let h = self
+                    .cdt
+                    .insert(Point2::new(q[0], q[1]))
+                    .map_err(|e| format!("Steiner point {q:?} rejected: {e:?}"))?;
+                if self.cdt.num_vertices() == before || h.index() != self.pos.len() {
+                    continue; // coincides with an existing node: nothing new
+                }
+                self.pos.push(lift(q));
+                self.sides.push(0);
+            }
+            if self.cdt.num_constraints() != nc {
+                return Err("a Steiner point split a boundary edge".into());
+            }
+        }
+        Ok(left)
+    }
+}

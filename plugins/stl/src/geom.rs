@@ -1,0 +1,96 @@
+//! Small vector helpers and the exact deviation of a flat triangle from a sphere.
+
+pub(crate) type P = [f64; 3];
+
+pub(crate) fn sub(a: P, b: P) -> P {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+pub(crate) fn add(a: P, b: P) -> P {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+pub(crate) fn scale(a: P, s: f64) -> P {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+pub(crate) fn dot(a: P, b: P) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+pub(crate) fn cross(a: P, b: P) -> P {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+pub(crate) fn norm(a: P) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// Closest point of triangle `t` to `p` (Ericson, Real-Time Collision Detection 5.1.5).
+pub(crate) fn closest_on_triangle(p: P, t: &[P; 3]) -> P {
+    let (a, b, c) = (t[0], t[1], t[2]);
+    let ab = sub(b, a);
+    let ac = sub(c, a);
+    let ap = sub(p, a);
+    let d1 = dot(ab, ap);
+    let d2 = dot(ac, ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = sub(p, b);
+    let d3 = dot(ab, bp);
+    let d4 = dot(ac, bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return add(a, scale(ab, v));
+    }
+    let cp = sub(p, c);
+    let d5 = dot(ab, cp);
+    let d6 = dot(ac, cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return add(a, scale(ac, w));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return add(b, scale(sub(c, b), w));
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let v = vb * denom;
+    let w = vc * denom;
+    add(a, add(scale(ab, v), scale(ac, w)))
+}
+
+/// Largest distance, metres, between a flat triangle with vertices on the sphere
+/// (`centre`, `r`) and the sphere: `r − dist(centre, triangle)`.
+pub(crate) fn sphere_deviation(centre: P, r: f64, t: &[P; 3]) -> f64 {
+    r - norm(sub(closest_on_triangle(centre, t), centre))
+}
+
+/// Longest edge of a triangle, metres.
+pub(crate) fn longest_edge(t: &[P; 3]) -> f64 {
+    norm(sub(t[0], t[1]))
+        .max(norm(sub(t[1], t[2])))
+        .max(norm(sub(t[2], t[0])))
+}
+
+/// Smallest interior angle of a triangle, radians.
+pub(crate) fn min_angle(t: &[P; 3]) -> f64 {
+    let mut m = f64::INFINITY;
+    for k in 0..3 {
+        let (a, b, c) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+        let u = sub(b, a);
+        let v = sub(c, a);
+        let ang = norm(cross(u, v)).atan2(dot(u, v));
+        m = m.min(ang);
+    }
+    m
+}
