@@ -1,11 +1,12 @@
 //! `Brep::check`: topology, Euler–Poincaré, volumes and periodicity, computed from the
 //! B-rep alone (positions, arcs, loops), so it is an independent check of the builder.
 
+use crate::fxhash::FxHashMap;
 use crate::geom::{unit, v3, V3};
-use crate::measure::{geo, region_volume};
+use crate::measure::geo;
 use crate::{Brep, FaceKind, Region, Surface, VertexKind};
+use rayon::prelude::*;
 use serde::Serialize;
-use std::collections::HashMap;
 
 /// Euler–Poincaré figures of one region.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
@@ -56,7 +57,10 @@ pub struct BrepCheck {
 
 fn region_checks(b: &Brep, r: &Region, name: &str, problems: &mut Vec<String>) -> RegionFigures {
     let g = geo(b);
-    let mut uses: HashMap<usize, Vec<bool>> = HashMap::new();
+    // Uses per edge and how many of them run along the edge's direction (as used by the
+    // region); an edge is fine when used exactly twice, once each way.
+    let mut uses = vec![0u32; b.edges.len()];
+    let mut along = vec![0u32; b.edges.len()];
     for &(f, fwd) in &r.faces {
         for (li, lp) in b.faces[f].loops.iter().enumerate() {
             for (i, &h) in lp.iter().enumerate() {
@@ -64,15 +68,26 @@ fn region_checks(b: &Brep, r: &Region, name: &str, problems: &mut Vec<String>) -
                 if g.end(h) != g.start(nx) {
                     problems.push(format!("{name}: face {f} loop {li} is not closed at {i}"));
                 }
-                uses.entry(h.0).or_default().push(h.1 == fwd);
+                uses[h.0] += 1;
+                along[h.0] += u32::from(h.1 == fwd);
             }
         }
     }
-    let mut ids: Vec<_> = uses.keys().copied().collect();
-    ids.sort_unstable();
-    for e in ids {
-        let u = &uses[&e];
-        if u.len() != 2 || u[0] == u[1] {
+    let bad = |e: usize| uses[e] != 0 && (uses[e] != 2 || along[e] != 1);
+    if (0..b.edges.len()).any(bad) {
+        // Rare: list the directions of every use of the offending edges, in edge order.
+        let mut dirs: FxHashMap<usize, Vec<bool>> = FxHashMap::default();
+        for &(f, fwd) in &r.faces {
+            for lp in &b.faces[f].loops {
+                for &h in lp {
+                    if bad(h.0) {
+                        dirs.entry(h.0).or_default().push(h.1 == fwd);
+                    }
+                }
+            }
+        }
+        for e in (0..b.edges.len()).filter(|&e| bad(e)) {
+            let u = &dirs[&e];
             problems.push(format!(
                 "{name}: edge {e} is used {} times (directions {u:?})",
                 u.len()
@@ -112,8 +127,19 @@ pub(crate) fn check(b: &Brep) -> BrepCheck {
     let fluid = region_checks(b, &b.fluid, "fluid", &mut problems);
     let solid = region_checks(b, &b.solid, "solid", &mut problems);
     let box_volume = b.periodic_box.volume();
-    let fluid_volume = region_volume(b, &b.fluid);
-    let solid_volume = region_volume(b, &b.solid);
+    // Area and flux of every face, computed once (the same figures `measure` gives).
+    let g = geo(b);
+    let af: Vec<(f64, f64)> = b.faces.par_iter().map(|f| g.face_area_flux(f)).collect();
+    let volume_of = |region: &Region| {
+        let mut flux = 0.0;
+        for &(f, fwd) in &region.faces {
+            let x = af[f].1;
+            flux += if fwd { x } else { -x };
+        }
+        flux / 3.0
+    };
+    let fluid_volume = volume_of(&b.fluid);
+    let solid_volume = volume_of(&b.solid);
     let volume_sum_rel_error = ((fluid_volume + solid_volume - box_volume) / box_volume).abs();
     if volume_sum_rel_error > 1e-12 {
         problems.push(format!(
@@ -123,8 +149,13 @@ pub(crate) fn check(b: &Brep) -> BrepCheck {
     if fluid_volume < -1e-12 * box_volume || solid_volume < -1e-12 * box_volume {
         problems.push("negative region volume".into());
     }
-    let interface_area = crate::measure::interface_area(b);
-    let g = geo(b);
+    let interface_area: f64 = b
+        .faces
+        .iter()
+        .zip(&af)
+        .filter(|(f, _)| f.kind == FaceKind::Interface)
+        .map(|(_, x)| x.0)
+        .sum();
     let o = v3(b.periodic_box.origin);
     let l = v3(b.periodic_box.edges);
     // Incidence: vertices on their spheres / sides, arc ends on their circles.
@@ -177,7 +208,7 @@ pub(crate) fn check(b: &Brep) -> BrepCheck {
         for &(a, c) in &m.vertices {
             pdev = pdev.max((g.p(c) - g.p(a) - off).norm());
         }
-        let emap: HashMap<usize, usize> = m.edges.iter().copied().collect();
+        let emap: FxHashMap<usize, usize> = m.edges.iter().copied().collect();
         for &(a, c) in &m.edges {
             if let (Some(x), Some(y)) = (g.arc(a), g.arc(c)) {
                 pdev = pdev.max((y.q - x.q - off).norm());
@@ -197,7 +228,7 @@ pub(crate) fn check(b: &Brep) -> BrepCheck {
             if !ok {
                 problems.push(format!("faces {f} and {h} are not periodic copies"));
             }
-            let (a1, a2) = (crate::measure::face_area(b, f), crate::measure::face_area(b, h));
+            let (a1, a2) = (af[f].0, af[h].0);
             if (a1 - a2).abs() > 1e-9 * (a1.abs() + l.norm_squared() * 1e-6) {
                 problems.push(format!("faces {f} and {h} differ in area: {a1:e} vs {a2:e}"));
             }
@@ -212,7 +243,7 @@ pub(crate) fn check(b: &Brep) -> BrepCheck {
             let mut a = 0.0;
             for (f, face) in b.faces.iter().enumerate() {
                 if face.kind != FaceKind::Interface && face.surface == (Surface::Plane { axis, max }) {
-                    a += crate::measure::face_area(b, f);
+                    a += af[f].0;
                 }
             }
             let want = box_volume / l[axis];

@@ -10,6 +10,7 @@
 use crate::geom::{v3, V3};
 use crate::power;
 use foamexport_api::{PeriodicBox, Scene, Sphere};
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// What coincidence was found.
@@ -119,7 +120,10 @@ fn critical_coordinates(scene: &Scene) -> [Vec<f64>; 3] {
             }
         }
     }
-    for i in 0..prims.len() {
+    // Triple points of every sphere with two of its neighbours (per sphere in parallel; the
+    // lists are sorted below, so the order of collection does not matter).
+    let per = |i: usize| -> Vec<V3> {
+        let mut pts = Vec::new();
         for x in 0..adj[i].len() {
             for y in x + 1..adj[i].len() {
                 let (j, t) = adj[i][x];
@@ -132,13 +136,16 @@ fn critical_coordinates(scene: &Scene) -> [Vec<f64>; 3] {
                 if let power::Triple::Two(p) =
                     power::triple_points(&prims[i].0, prims[i].1, &cj, prims[j].1, &cm, prims[m].1)
                 {
-                    for q in p {
-                        for k in 0..3 {
-                            out[k].push(wrap(q[k], k));
-                        }
-                    }
+                    pts.extend(p);
                 }
             }
+        }
+        pts
+    };
+    let tri: Vec<Vec<V3>> = (0..prims.len()).into_par_iter().map(per).collect();
+    for q in tri.iter().flatten() {
+        for k in 0..3 {
+            out[k].push(wrap(q[k], k));
         }
     }
     for v in out.iter_mut() {

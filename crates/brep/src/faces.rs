@@ -13,6 +13,7 @@
 
 use crate::arcs::{exposed_arcs, ArcFailure, ArcSpan, OnCircle};
 use crate::degeneracy::{shift_vec, BrepError, DegeneracyKind};
+use crate::fxhash::FxHashMap;
 use crate::geom::{angle_on, arr, unit, v3, V3};
 use crate::instances::{prepare, Prepared};
 use crate::loops::{group_plane_loops, group_sphere_loops, walk, Loop};
@@ -24,7 +25,6 @@ use crate::{
     Brep, BrepOptions, BrepStats, Curve, Edge, Face, FaceKind, Instance, Region, Side, Surface, VertexKind,
 };
 use rayon::prelude::*;
-use std::collections::HashMap;
 use std::f64::consts::PI;
 
 /// What a box side produced.
@@ -48,7 +48,7 @@ pub(crate) struct Ctx<'a> {
     pub edge_pts: Vec<Vec<(usize, u8, usize)>>,
     /// Per box edge: segment edge ids in order.
     pub edge_segs: Vec<Vec<usize>>,
-    pub seg_by_ends: HashMap<(usize, usize), usize>,
+    pub seg_by_ends: FxHashMap<(usize, usize), usize>,
 }
 
 fn topo(msg: String) -> BrepError {
@@ -510,13 +510,13 @@ pub(crate) fn build(scene: &foamexport_api::Scene, opts: &BrepOptions) -> Result
         t: Tables::default(),
         edge_pts: vec![Vec::new(); 12],
         edge_segs: vec![Vec::new(); 12],
-        seg_by_ends: HashMap::new(),
+        seg_by_ends: FxHashMap::default(),
     };
     let corner_in = corners_in_fluid(&p)?;
     box_edges(&mut c, corner_in)?;
 
     // Triple points, indexed by pair.
-    let mut tri_on: HashMap<(usize, usize), Vec<(usize, usize)>> = HashMap::new();
+    let mut tri_on: FxHashMap<(usize, usize), Vec<(usize, usize)>> = FxHashMap::default();
     for (ids, w, pos) in triples(&p, par)? {
         let [a, b, cc] = ids;
         let vid =
@@ -528,7 +528,7 @@ pub(crate) fn build(scene: &foamexport_api::Scene, opts: &BrepOptions) -> Result
 
     // Sides.
     let mut plane_arcs: Vec<Vec<(usize, bool)>> = vec![Vec::new(); n];
-    let mut ssp_on: HashMap<(usize, usize), Vec<(usize, Side)>> = HashMap::new();
+    let mut ssp_on: FxHashMap<(usize, usize), Vec<(usize, Side)>> = FxHashMap::default();
     let mut maps = Vec::new();
     for axis in 0..3 {
         let lo = side_min(&mut c, axis)?;

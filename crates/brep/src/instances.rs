@@ -9,9 +9,10 @@
 //! image of a pair gets the same decision (the tangency policy of `docs/geometry.md`).
 
 use crate::degeneracy::{shift_vec, BrepError, Degeneracy, DegeneracyKind};
+use crate::fxhash::{FxHashMap, FxHashSet};
 use crate::geom::{v3, V3};
 use crate::power;
-use std::collections::{HashMap, HashSet};
+use rayon::prelude::*;
 
 /// One image instance (internal, coordinates relative to the box origin, metres).
 #[derive(Debug, Clone, Copy)]
@@ -38,7 +39,7 @@ pub(crate) struct Prepared {
     pub l: V3,
     pub eps: f64,
     pub inst: Vec<Inst>,
-    pub index: HashMap<(usize, [i32; 3]), usize>,
+    pub index: FxHashMap<(usize, [i32; 3]), usize>,
     /// Per instance: sorted ids of the instances whose balls properly overlap it (contacts
     /// kept by the policy).
     pub contacts: Vec<Vec<usize>>,
@@ -121,12 +122,15 @@ pub(crate) fn periodic_pairs(prims: &[(V3, f64)], l: &V3) -> Vec<(usize, usize, 
             }
             q
         };
-        let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+        let mut grid: FxHashMap<[i64; 3], Vec<usize>> = FxHashMap::default();
         for (i, p) in prims.iter().enumerate() {
             grid.entry(cell_of(&p.0)).or_default().push(i);
         }
-        for (i, p) in prims.iter().enumerate() {
-            let ci = cell_of(&p.0);
+        // Per sphere in parallel; the pairs are sorted below (keys are unique), so the order
+        // of collection does not matter.
+        let near = |i: usize| -> Vec<(usize, usize, [i32; 3])> {
+            let mut found = Vec::new();
+            let ci = cell_of(&prims[i].0);
             for ox in -1..=1i64 {
                 for oy in -1..=1i64 {
                     for oz in -1..=1i64 {
@@ -141,14 +145,17 @@ pub(crate) fn periodic_pairs(prims: &[(V3, f64)], l: &V3) -> Vec<(usize, usize, 
                         if let Some(js) = grid.get(&cell) {
                             for &j in js {
                                 if keep(i, j, t) && touch(i, j, t) {
-                                    out.push((i, j, t));
+                                    found.push((i, j, t));
                                 }
                             }
                         }
                     }
                 }
             }
-        }
+            found
+        };
+        let parts: Vec<Vec<(usize, usize, [i32; 3])>> = (0..prims.len()).into_par_iter().map(near).collect();
+        out = parts.concat();
     } else {
         for i in 0..prims.len() {
             for j in i..prims.len() {
@@ -241,7 +248,7 @@ pub(crate) fn prepare(
     }
     // Contacts among kept primitives (adjacency both ways) and ignored pairs.
     let mut adj: Vec<Vec<(usize, [i32; 3])>> = vec![Vec::new(); prims.len()];
-    let mut adj_set: HashSet<(usize, usize, [i32; 3])> = HashSet::new();
+    let mut adj_set: FxHashSet<(usize, usize, [i32; 3])> = FxHashSet::default();
     let mut ignored = Vec::new();
     for (&(i, j, t), c) in pairs.iter().zip(&classes) {
         if dropped[i] || dropped[j] {
@@ -265,7 +272,7 @@ pub(crate) fn prepare(
     }
     // Instances.
     let mut inst = Vec::new();
-    let mut index = HashMap::new();
+    let mut index = FxHashMap::default();
     for (i, p) in prims.iter().enumerate() {
         if dropped[i] {
             continue;

@@ -36,6 +36,7 @@ mod arcs;
 pub mod check;
 pub mod degeneracy;
 mod faces;
+mod fxhash;
 mod geom;
 mod instances;
 mod loops;

@@ -7,10 +7,10 @@
 
 use crate::degeneracy::BrepError;
 use crate::faces::{Ctx, SideOut};
+use crate::fxhash::FxHashMap;
 use crate::geom::{arr, unit, v3};
 use crate::vertices::{CKey, VKey};
 use crate::{Curve, Edge, Face, PeriodicMap, Side, Surface, VertexKind};
-use std::collections::HashMap;
 
 fn missing(what: String) -> BrepError {
     BrepError::Topology(format!("periodic copy: {what}"))
@@ -39,7 +39,7 @@ pub(crate) fn translate_side(
             e | 2
         }
     };
-    let mut vmap: HashMap<usize, usize> = HashMap::new();
+    let mut vmap: FxHashMap<usize, usize> = FxHashMap::default();
     for &v in &lo.vertices {
         let key = c.t.keys[v];
         let (nk, kind) = match key {
@@ -86,7 +86,7 @@ pub(crate) fn translate_side(
         let nv = c.t.vertex(nk, pos, kind);
         vmap.insert(v, nv);
     }
-    let mut emap: HashMap<usize, usize> = HashMap::new();
+    let mut emap: FxHashMap<usize, usize> = FxHashMap::default();
     let mut hi = SideOut::default();
     for &e in &lo.edges {
         let ed = c.t.edges[e].clone();

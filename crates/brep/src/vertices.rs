@@ -3,12 +3,12 @@
 //! face refers to by id.
 
 use crate::degeneracy::{BrepError, DegeneracyKind};
+use crate::fxhash::FxHashMap;
 use crate::geom::{arr, unit, V3};
 use crate::instances::Prepared;
 use crate::power::{self, Triple};
 use crate::{Edge, Face, Side, Vertex, VertexKind};
 use rayon::prelude::*;
-use std::collections::HashMap;
 
 /// Canonical key of a circle (for split points).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -33,7 +33,7 @@ pub(crate) enum VKey {
 pub(crate) struct Tables {
     pub verts: Vec<Vertex>,
     pub keys: Vec<VKey>,
-    pub map: HashMap<VKey, usize>,
+    pub map: FxHashMap<VKey, usize>,
     pub edges: Vec<Edge>,
     pub faces: Vec<Face>,
 }
