@@ -159,6 +159,12 @@ impl RunArgs {
         if let Some(e) = self.max_edge {
             m.insert("max-edge".to_string(), format!("{e:e}"));
         }
+        let shift = match self.shift_origin {
+            crate::brep_stage::OriginShift::Auto => "auto".to_string(),
+            crate::brep_stage::OriginShift::None => "none".to_string(),
+            crate::brep_stage::OriginShift::By([x, y, z]) => format!("{x:e},{y:e},{z:e}"),
+        };
+        m.insert("shift-origin".to_string(), shift);
         m
     }
 }
