@@ -36,13 +36,46 @@ pub struct StlMesh {
     pub binary: bool,
 }
 
+/// Hasher for bit patterns of coordinates (multiply–rotate; the keys are not adversarial).
+#[derive(Default, Clone, Copy)]
+struct BitsHasher(u64);
+impl std::hash::Hasher for BitsHasher {
+    fn finish(&self) -> u64 {
+        let h = self.0;
+        (h ^ (h >> 29)).wrapping_mul(0xbf58_476d_1ce4_e5b9) ^ (h >> 32)
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for c in bytes.chunks(8) {
+            let mut b = [0u8; 8];
+            b[..c.len()].copy_from_slice(c);
+            self.write_u64(u64::from_le_bytes(b));
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(23) ^ x).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    }
+    fn write_usize(&mut self, x: usize) {
+        self.write_u64(x as u64);
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+struct Key([u64; 3]);
+impl std::hash::Hash for Key {
+    fn hash<H: std::hash::Hasher>(&self, h: &mut H) {
+        h.write_u64(self.0[0]);
+        h.write_u64(self.0[1]);
+        h.write_u64(self.0[2]);
+    }
+}
+
 struct Merger {
-    map: HashMap<[u64; 3], u32>,
+    map: HashMap<Key, u32, std::hash::BuildHasherDefault<BitsHasher>>,
     verts: Vec<P>,
 }
 impl Merger {
     fn id(&mut self, p: P) -> u32 {
-        let k = [p[0].to_bits(), p[1].to_bits(), p[2].to_bits()];
+        let k = Key([p[0].to_bits(), p[1].to_bits(), p[2].to_bits()]);
         let n = self.verts.len() as u32;
         *self.map.entry(k).or_insert_with(|| {
             self.verts.push(p);
@@ -60,7 +93,7 @@ pub fn read_stl(path: &Path) -> Result<StlMesh, String> {
 /// Parse STL bytes (see [`read_stl`]).
 pub fn parse_stl(bytes: &[u8]) -> Result<StlMesh, String> {
     let mut m = Merger {
-        map: HashMap::new(),
+        map: HashMap::default(),
         verts: Vec::new(),
     };
     let mut out = StlMesh::default();
@@ -86,14 +119,56 @@ pub fn parse_stl(bytes: &[u8]) -> Result<StlMesh, String> {
             return Ok(out);
         }
     }
-    let text = std::str::from_utf8(bytes).map_err(|_| "neither binary STL nor UTF-8 text".to_string())?;
+    // Pure ASCII (the common case) is UTF-8; `is_ascii` is much cheaper than `from_utf8`.
+    if !bytes.is_ascii() {
+        std::str::from_utf8(bytes).map_err(|_| "neither binary STL nor UTF-8 text".to_string())?;
+    }
+    // Reserve from a size estimate (an ASCII facet of this exporter is ~250 bytes).
+    let est = bytes.len() / 250;
+    out.tris.reserve(est);
+    out.patch.reserve(est);
+    m.map.reserve(est / 2 + 16);
+    m.verts.reserve(est / 2 + 16);
     let mut cur = 0u32;
     let mut pending: Vec<u32> = Vec::with_capacity(3);
-    for (ln, line) in text.lines().enumerate() {
-        let mut tok = line.split_ascii_whitespace();
-        match tok.next() {
-            Some("solid") => {
-                let name = tok.collect::<Vec<_>>().join(" ");
+    // Same tokenisation as `str::lines` + `split_ascii_whitespace`, on bytes.
+    let tb = bytes;
+    let is_ws = |c: u8| c.is_ascii_whitespace();
+    let mut ln = 0usize;
+    let mut start = 0usize;
+    while start < tb.len() {
+        let end = match memchr::memchr(b'\n', &tb[start..]) {
+            Some(k) => start + k,
+            None => tb.len(),
+        };
+        let line = &tb[start..end];
+        start = end + 1;
+        ln += 1;
+        let mut i = 0;
+        while i < line.len() && is_ws(line[i]) {
+            i += 1;
+        }
+        let next_tok = |i: &mut usize| -> Option<&[u8]> {
+            while *i < line.len() && is_ws(line[*i]) {
+                *i += 1;
+            }
+            if *i >= line.len() {
+                return None;
+            }
+            let s0 = *i;
+            while *i < line.len() && !is_ws(line[*i]) {
+                *i += 1;
+            }
+            Some(&line[s0..*i])
+        };
+        match next_tok(&mut i) {
+            Some(b"solid") => {
+                let mut parts: Vec<&str> = Vec::new();
+                while let Some(t) = next_tok(&mut i) {
+                    // Token boundaries are ASCII, so each token is valid UTF-8.
+                    parts.push(std::str::from_utf8(t).unwrap_or_default());
+                }
+                let name = parts.join(" ");
                 cur = match out.patch_names.iter().position(|n| *n == name) {
                     Some(i) => i as u32,
                     None => {
@@ -102,15 +177,15 @@ pub fn parse_stl(bytes: &[u8]) -> Result<StlMesh, String> {
                     }
                 };
             }
-            Some("vertex") => {
+            Some(b"vertex") => {
                 let mut p = [0.0; 3];
                 for c in p.iter_mut() {
-                    let t = tok
-                        .next()
-                        .ok_or_else(|| format!("line {}: vertex with fewer than 3 coordinates", ln + 1))?;
+                    let t = next_tok(&mut i)
+                        .ok_or_else(|| format!("line {ln}: vertex with fewer than 3 coordinates"))?;
+                    let t = std::str::from_utf8(t).unwrap_or_default();
                     *c = t
                         .parse::<f64>()
-                        .map_err(|_| format!("line {}: bad coordinate {t:?}", ln + 1))?;
+                        .map_err(|_| format!("line {ln}: bad coordinate {t:?}"))?;
                 }
                 pending.push(m.id(p));
                 if pending.len() == 3 {
@@ -119,12 +194,8 @@ pub fn parse_stl(bytes: &[u8]) -> Result<StlMesh, String> {
                     pending.clear();
                 }
             }
-            Some("endloop") if !pending.is_empty() => {
-                return Err(format!(
-                    "line {}: a facet with {} vertices",
-                    ln + 1,
-                    pending.len()
-                ));
+            Some(b"endloop") if !pending.is_empty() => {
+                return Err(format!("line {ln}: a facet with {} vertices", pending.len()));
             }
             _ => {}
         }
@@ -342,6 +413,7 @@ fn o3(a: P, b: P, c: P, d: P) -> f64 {
 }
 
 /// Whether segment pq properly crosses the interior of triangle abc (exact predicates).
+#[cfg(test)]
 fn seg_crosses(p: P, q: P, a: P, b: P, c: P) -> bool {
     let s1 = o3(a, b, c, p);
     let s2 = o3(a, b, c, q);
@@ -382,11 +454,17 @@ pub fn self_intersections(m: &StlMesh) -> usize {
         .map(|k| (((hi[k] - lo[k]) / cell).floor() as i64 + 1).max(1))
         .collect();
     let ci = |x: f64, k: usize| (((x - lo[k]) / cell).floor() as i64).clamp(0, dims[k] - 1);
-    let mut entries: Vec<(u64, u32)> = Vec::new();
+    // First cell of each box (`ci` is monotone, so the first cell two boxes share is the
+    // component-wise max of their first cells).
+    let c0: Vec<[i64; 3]> = tb
+        .iter()
+        .map(|b| [ci(b.0[0], 0), ci(b.0[1], 1), ci(b.0[2], 2)])
+        .collect();
+    let mut entries: Vec<(u64, u32)> = Vec::with_capacity(4 * n);
     for (ti, b) in tb.iter().enumerate() {
-        for x in ci(b.0[0], 0)..=ci(b.1[0], 0) {
-            for y in ci(b.0[1], 1)..=ci(b.1[1], 1) {
-                for z in ci(b.0[2], 2)..=ci(b.1[2], 2) {
+        for x in c0[ti][0]..=ci(b.1[0], 0) {
+            for y in c0[ti][1]..=ci(b.1[1], 1) {
+                for z in c0[ti][2]..=ci(b.1[2], 2) {
                     let key = ((x * dims[1] + y) * dims[2] + z) as u64;
                     entries.push((key, ti as u32));
                 }
@@ -420,9 +498,10 @@ pub fn self_intersections(m: &StlMesh) -> usize {
                     }
                     // Test the pair only in the first cell both boxes share.
                     let first = {
-                        let x = ci(ba.0[0].max(bb.0[0]), 0);
-                        let y = ci(ba.0[1].max(bb.0[1]), 1);
-                        let z = ci(ba.0[2].max(bb.0[2]), 2);
+                        let (ca, cb) = (&c0[ta], &c0[tb2]);
+                        let x = ca[0].max(cb[0]);
+                        let y = ca[1].max(cb[1]);
+                        let z = ca[2].max(cb[2]);
                         (x * dims[1] + y) * dims[2] + z
                     };
                     if first != key {
@@ -445,13 +524,30 @@ fn tri_pair_crosses(m: &StlMesh, a: usize, b: usize) -> bool {
         return false;
     }
     let pa = |t: [u32; 3], k: usize| m.verts[t[k % 3] as usize];
+    // Same tests as `seg_crosses` on every edge of `t` (edges at a shared vertex skipped),
+    // with the orientation of each vertex of `t` against `u`'s plane computed once.
     let test = |t: [u32; 3], u: [u32; 3]| {
+        let (u0, u1, u2) = (pa(u, 0), pa(u, 1), pa(u, 2));
+        let mut s = [0.0f64; 3];
+        for k in 0..3 {
+            if !(shared == 1 && u.contains(&t[k])) {
+                s[k] = o3(u0, u1, u2, pa(t, k));
+            }
+        }
         (0..3).any(|k| {
             let (e0, e1) = (t[k], t[(k + 1) % 3]);
             if shared == 1 && (u.contains(&e0) || u.contains(&e1)) {
                 return false;
             }
-            seg_crosses(pa(t, k), pa(t, k + 1), pa(u, 0), pa(u, 1), pa(u, 2))
+            let (s1, s2) = (s[k], s[(k + 1) % 3]);
+            if !(s1 > 0.0 && s2 < 0.0 || s1 < 0.0 && s2 > 0.0) {
+                return false;
+            }
+            let (p, q) = (pa(t, k), pa(t, k + 1));
+            let t1 = o3(p, q, u0, u1);
+            let t2 = o3(p, q, u1, u2);
+            let t3 = o3(p, q, u2, u0);
+            t1 > 0.0 && t2 > 0.0 && t3 > 0.0 || t1 < 0.0 && t2 < 0.0 && t3 < 0.0
         })
     };
     test(ta, tb) || test(tb, ta)
@@ -697,4 +793,59 @@ pub fn split_pair(files: &[PathBuf]) -> Option<(PathBuf, PathBuf)> {
         .iter()
         .find(|p| p.to_string_lossy().ends_with("_solid.stl"))?;
     Some((f.clone(), s.clone()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The original pair test: `seg_crosses` on every edge, both ways.
+    fn reference(m: &StlMesh, a: usize, b: usize) -> bool {
+        let (ta, tb) = (m.tris[a], m.tris[b]);
+        let shared = ta.iter().filter(|v| tb.contains(v)).count();
+        if shared >= 2 {
+            return false;
+        }
+        let pa = |t: [u32; 3], k: usize| m.verts[t[k % 3] as usize];
+        let test = |t: [u32; 3], u: [u32; 3]| {
+            (0..3).any(|k| {
+                let (e0, e1) = (t[k], t[(k + 1) % 3]);
+                if shared == 1 && (u.contains(&e0) || u.contains(&e1)) {
+                    return false;
+                }
+                seg_crosses(pa(t, k), pa(t, k + 1), pa(u, 0), pa(u, 1), pa(u, 2))
+            })
+        };
+        test(ta, tb) || test(tb, ta)
+    }
+
+    #[test]
+    fn pair_test_matches_reference() {
+        let mut state: u64 = 12345;
+        let mut rnd = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            // Coarse grid values: many exact coplanarities and touchings.
+            (state % 5) as f64 * 0.25
+        };
+        let verts: Vec<P> = (0..40).map(|_| [rnd(), rnd(), rnd()]).collect();
+        let tris: Vec<[u32; 3]> = (0..300u32)
+            .map(|k| [k % 40, (k * 7 + 3) % 40, (k * 13 + 11) % 40])
+            .collect();
+        let m = StlMesh {
+            verts,
+            tris,
+            ..Default::default()
+        };
+        let mut hits = 0;
+        for a in 0..m.tris.len() {
+            for b in a + 1..m.tris.len() {
+                let r = reference(&m, a, b);
+                assert_eq!(tri_pair_crosses(&m, a, b), r, "{a} {b}");
+                hits += r as usize;
+            }
+        }
+        assert!(hits > 0);
+    }
 }

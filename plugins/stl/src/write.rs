@@ -1,6 +1,7 @@
 //! STL writers. ASCII (default): one named `solid` per patch (`interface`, `xmin`, …,
 //! `zmax`), the form OpenFOAM's snappyHexMesh reads as named patches; coordinates written
-//! with Rust's `{:e}` (shortest text that reads back to the same f64), so periodic nodes
+//! exactly as Rust's `{:e}` (shortest text that reads back to the same f64; produced with `ryu`
+//! and checked against `{:e}`, each node formatted once), so periodic nodes
 //! keep their exact equality through the file. Binary (`stl-binary`): written with
 //! `stl_io` (f32, no patch names). Lengths are multiplied by the unit factor (m → 1,
 //! mm → 1e3, µm → 1e6) at write time only.
@@ -27,8 +28,187 @@ fn unit_normal(t: &[P; 3]) -> P {
     }
 }
 
-fn facets(buf: &mut String, nodes: &[P], tris: &[(u8, [u32; 3])], s: f64) {
-    use std::fmt::Write as _;
+/// Append `x` exactly as Rust's `{:e}` formats it (shortest digits that read back to the
+/// same f64, `d.ddde±x` form), via `ryu`'s shortest digits. Finite values only (the
+/// tessellation never produces others; non-finite values fall back to `{:e}`).
+pub fn push_e(buf: &mut Vec<u8>, x: f64, rb: &mut ryu::Buffer) {
+    if !x.is_finite() {
+        use std::io::Write as _;
+        let _ = write!(buf, "{x:e}");
+        return;
+    }
+    let s = rb.format_finite(x).as_bytes();
+    let (neg, s) = match s.first() {
+        Some(b'-') => (true, &s[1..]),
+        _ => (false, s),
+    };
+    let (mant, exp) = match s.iter().position(|&c| c == b'e' || c == b'E') {
+        Some(i) => {
+            let e = &s[i + 1..];
+            let (en, e) = match e.first() {
+                Some(b'-') => (true, &e[1..]),
+                Some(b'+') => (false, &e[1..]),
+                _ => (false, e),
+            };
+            let mut v: i32 = 0;
+            for &c in e {
+                v = v * 10 + (c - b'0') as i32;
+            }
+            (&s[..i], if en { -v } else { v })
+        }
+        None => (s, 0),
+    };
+    // Digits without the point; `pos` = digits before the point.
+    let mut out = [0u8; 48];
+    let mut digits = [0u8; 40];
+    let mut nd = 0;
+    let mut pos: i32 = -1;
+    for &c in mant {
+        if c == b'.' {
+            pos = nd as i32;
+        } else {
+            digits[nd] = c;
+            nd += 1;
+        }
+    }
+    if pos < 0 {
+        pos = nd as i32;
+    }
+    let mut start = 0;
+    while start < nd && digits[start] == b'0' {
+        start += 1;
+        pos -= 1;
+    }
+    let mut end = nd;
+    while end > start && digits[end - 1] == b'0' {
+        end -= 1;
+    }
+    let ax = x.abs();
+    // A tie needs |x|·2^27 to be an integer (see `is_tie`); cheap pre-test.
+    if start < end
+        && ((ax * 134_217_728.0).fract() == 0.0 || ax >= 1e16)
+        && is_tie(&digits[start..end], pos + exp - 1, ax)
+    {
+        // Exactly half-way between two shortest candidates: `ryu` rounds to even, Rust's
+        // `{:e}` rounds up; let the standard formatter decide (rare: f32-like values).
+        use std::io::Write as _;
+        let _ = write!(buf, "{x:e}");
+        return;
+    }
+    let mut o = 0;
+    if neg {
+        out[o] = b'-';
+        o += 1;
+    }
+    if start == end {
+        out[o..o + 3].copy_from_slice(b"0e0");
+        buf.extend_from_slice(&out[..o + 3]);
+        return;
+    }
+    out[o] = digits[start];
+    o += 1;
+    if end - start > 1 {
+        out[o] = b'.';
+        o += 1;
+        let r = &digits[start + 1..end];
+        out[o..o + r.len()].copy_from_slice(r);
+        o += r.len();
+    }
+    out[o] = b'e';
+    o += 1;
+    let e = pos + exp - 1;
+    if e < 0 {
+        out[o] = b'-';
+        o += 1;
+    }
+    let v = e.unsigned_abs();
+    if v >= 100 {
+        out[o] = b'0' + (v / 100) as u8;
+        out[o + 1] = b'0' + (v / 10 % 10) as u8;
+        out[o + 2] = b'0' + (v % 10) as u8;
+        o += 3;
+    } else if v >= 10 {
+        out[o] = b'0' + (v / 10) as u8;
+        out[o + 1] = b'0' + (v % 10) as u8;
+        o += 2;
+    } else {
+        out[o] = b'0' + v as u8;
+        o += 1;
+    }
+    buf.extend_from_slice(&out[..o]);
+}
+
+/// Whether `ax` (> 0) is exactly the midpoint `(D + 1/2)·10^(e+1−len D)` of the digits `d`
+/// (scientific exponent `e`) and the next decimal up.
+fn is_tie(d: &[u8], e: i32, ax: f64) -> bool {
+    if d.len() > 17 {
+        return true; // cannot happen; be safe
+    }
+    let mut n: u64 = 0;
+    for &c in d {
+        n = n * 10 + (c - b'0') as u64;
+    }
+    let n = n * 10 + 5;
+    let kk = e - d.len() as i32;
+    if kk >= 0 {
+        return true; // |x| ≥ 10^17: let the standard formatter handle it
+    }
+    let m = (-kk) as u32;
+    if m > 27 {
+        return false; // 5^m > n: the midpoint is not a binary fraction
+    }
+    let p5 = 5u64.pow(m);
+    if !n.is_multiple_of(p5) {
+        return false;
+    }
+    let q = n / p5;
+    if q >= 1u64 << 53 {
+        return false;
+    }
+    q as f64 * (0.5f64).powi(m as i32) == ax
+}
+
+/// The text `x y z` of every node (scaled by `s`), concatenated, with offsets: each node is
+/// formatted once instead of once per triangle corner (about six times).
+struct NodeText {
+    text: Vec<u8>,
+    off: Vec<usize>,
+}
+
+fn node_text(nodes: &[P], s: f64) -> NodeText {
+    use rayon::prelude::*;
+    let parts: Vec<(Vec<u8>, Vec<usize>)> = nodes
+        .par_chunks(32_768)
+        .map(|c| {
+            let mut rb = ryu::Buffer::new();
+            let mut buf = Vec::with_capacity(c.len() * 66);
+            let mut off = Vec::with_capacity(c.len());
+            for &p in c {
+                let p = scaled(p, s);
+                off.push(buf.len());
+                push_e(&mut buf, p[0], &mut rb);
+                buf.push(b' ');
+                push_e(&mut buf, p[1], &mut rb);
+                buf.push(b' ');
+                push_e(&mut buf, p[2], &mut rb);
+            }
+            (buf, off)
+        })
+        .collect();
+    let total: usize = parts.iter().map(|p| p.0.len()).sum();
+    let mut text = Vec::with_capacity(total);
+    let mut off = Vec::with_capacity(nodes.len() + 1);
+    for (b, o) in parts {
+        let base = text.len();
+        off.extend(o.into_iter().map(|x| x + base));
+        text.extend_from_slice(&b);
+    }
+    off.push(text.len());
+    NodeText { text, off }
+}
+
+fn facets(buf: &mut Vec<u8>, nodes: &[P], nt: &NodeText, tris: &[(u8, [u32; 3])], s: f64) {
+    let mut rb = ryu::Buffer::new();
     for &(_, tr) in tris {
         let t = [
             scaled(nodes[tr[0] as usize], s),
@@ -36,11 +216,19 @@ fn facets(buf: &mut String, nodes: &[P], tris: &[(u8, [u32; 3])], s: f64) {
             scaled(nodes[tr[2] as usize], s),
         ];
         let n = unit_normal(&t);
-        let _ = writeln!(buf, "facet normal {:e} {:e} {:e}\nouter loop", n[0], n[1], n[2]);
-        for p in &t {
-            let _ = writeln!(buf, "vertex {:e} {:e} {:e}", p[0], p[1], p[2]);
+        buf.extend_from_slice(b"facet normal ");
+        push_e(buf, n[0], &mut rb);
+        buf.push(b' ');
+        push_e(buf, n[1], &mut rb);
+        buf.push(b' ');
+        push_e(buf, n[2], &mut rb);
+        buf.extend_from_slice(b"\nouter loop\n");
+        for &v in &tr {
+            buf.extend_from_slice(b"vertex ");
+            buf.extend_from_slice(&nt.text[nt.off[v as usize]..nt.off[v as usize + 1]]);
+            buf.push(b'\n');
         }
-        buf.push_str("endloop\nendfacet\n");
+        buf.extend_from_slice(b"endloop\nendfacet\n");
     }
 }
 
@@ -50,6 +238,7 @@ pub fn write_ascii(w: &mut dyn Write, nodes: &[P], mesh: &RegionMesh, s: f64) ->
     use rayon::prelude::*;
     const CHUNK: usize = 16_384;
     let tris = &mesh.tris;
+    let nt = node_text(nodes, s);
     let mut i = 0;
     while i < tris.len() {
         let patch = tris[i].0;
@@ -61,16 +250,16 @@ pub fn write_ascii(w: &mut dyn Write, nodes: &[P], mesh: &RegionMesh, s: f64) ->
         w.write_all(format!("solid {name}\n").as_bytes())?;
         let seg = &tris[i..j];
         for block in seg.chunks(CHUNK * 16) {
-            let parts: Vec<String> = block
+            let parts: Vec<Vec<u8>> = block
                 .par_chunks(CHUNK)
                 .map(|c| {
-                    let mut buf = String::with_capacity(c.len() * 260);
-                    facets(&mut buf, nodes, c, s);
+                    let mut buf = Vec::with_capacity(c.len() * 260);
+                    facets(&mut buf, nodes, &nt, c, s);
                     buf
                 })
                 .collect();
             for p in parts {
-                w.write_all(p.as_bytes())?;
+                w.write_all(&p)?;
             }
         }
         w.write_all(format!("endsolid {name}\n").as_bytes())?;
@@ -100,4 +289,52 @@ pub fn write_binary(w: &mut dyn Write, nodes: &[P], mesh: &RegionMesh, s: f64) -
         .collect();
     let mut w = w;
     stl_io::write_stl(&mut w, tris.iter())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn push_e_matches_std_e() {
+        let mut rb = ryu::Buffer::new();
+        let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut vals = vec![
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            0.1,
+            1e-300,
+            5e-324,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            1e16,
+            1e15,
+            123456.0,
+            1.5e-5,
+            1e-7,
+        ];
+        for _ in 0..400_000 {
+            let b = next();
+            let x = f64::from_bits(b);
+            if x.is_finite() {
+                vals.push(x);
+            }
+            let u = (b >> 11) as f64 / (1u64 << 53) as f64;
+            vals.push(u);
+            vals.push(u * 1e-4 - 3e-5);
+            vals.push((u * 2.0 - 1.0) as f32 as f64);
+        }
+        let mut buf = Vec::new();
+        for x in vals {
+            buf.clear();
+            super::push_e(&mut buf, x, &mut rb);
+            assert_eq!(std::str::from_utf8(&buf).unwrap(), format!("{x:e}"), "{x:?}");
+        }
+    }
 }
