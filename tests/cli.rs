@@ -106,30 +106,32 @@ fn check_fails_with_exit_1_on_a_non_canonical_file() {
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
 }
 
-fn with_plugins_on_path(cmd: &mut Command) {
-    let plugins = root().join("tests/plugins");
+/// Export the SVPGen fixture with `formats`, with `tests/plugins` first on PATH.
+fn run_with_plugins(dir: &Path, formats: &str) -> Output {
+    let input = root().join("fixtures/svpgen/0_sphin.txt");
     let path = std::env::var_os("PATH").unwrap_or_default();
-    let mut dirs = vec![plugins];
+    let mut dirs = vec![root().join("tests/plugins")];
     dirs.extend(std::env::split_paths(&path));
-    cmd.env("PATH", std::env::join_paths(dirs).unwrap());
+    bin()
+        .current_dir(dir)
+        .args([
+            "-i",
+            input.to_str().unwrap(),
+            "--format",
+            formats,
+            "-o",
+            "out",
+            "-q",
+        ])
+        .env("PATH", std::env::join_paths(dirs).unwrap())
+        .output()
+        .unwrap()
 }
 
 #[test]
 fn external_plugin_on_path_is_found_and_given_the_scene() {
     let dir = tempfile::tempdir().unwrap();
-    let input = root().join("fixtures/svpgen/0_sphin.txt");
-    let mut cmd = bin();
-    cmd.current_dir(dir.path()).args([
-        "-i",
-        input.to_str().unwrap(),
-        "--format",
-        "txt,demo",
-        "-o",
-        "out",
-        "-q",
-    ]);
-    with_plugins_on_path(&mut cmd);
-    let o = cmd.output().unwrap();
+    let o = run_with_plugins(dir.path(), "txt,demo");
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("demo plugin wrote out.demo"),
@@ -147,19 +149,7 @@ fn external_plugin_on_path_is_found_and_given_the_scene() {
 #[test]
 fn failing_external_plugin_passes_on_exit_code_and_leaves_no_output() {
     let dir = tempfile::tempdir().unwrap();
-    let input = root().join("fixtures/svpgen/0_sphin.txt");
-    let mut cmd = bin();
-    cmd.current_dir(dir.path()).args([
-        "-i",
-        input.to_str().unwrap(),
-        "--format",
-        "txt,fails",
-        "-o",
-        "out",
-        "-q",
-    ]);
-    with_plugins_on_path(&mut cmd);
-    let o = cmd.output().unwrap();
+    let o = run_with_plugins(dir.path(), "txt,fails");
     assert_eq!(o.status.code(), Some(7));
     assert!(stderr(&o).contains("deliberate failure"), "{}", stderr(&o));
     assert!(files_in(dir.path()).is_empty(), "{:?}", files_in(dir.path()));
