@@ -109,6 +109,41 @@ pub(crate) fn centre_problem(c: f64, axis: usize, b: &PeriodicBox) -> Option<Str
 /// Axis names for messages.
 pub(crate) const AXES: [&str; 3] = ["x", "y", "z"];
 
+/// One `x y z r` sphere line, already split into tokens: exactly four finite numbers with the
+/// radius in range for `b`, and, if `centres_inside`, each centre coordinate inside `b`
+/// (checked axis by axis as it is parsed). Errors name the file, the line and the token.
+pub(crate) fn parse_sphere_tokens(
+    path: &Path,
+    n: usize,
+    line: &str,
+    toks: &[&str],
+    b: &PeriodicBox,
+    centres_inside: bool,
+) -> Result<([f64; 3], f64), PluginError> {
+    if toks.len() != 4 {
+        return Err(PluginError::at(
+            path,
+            n,
+            line,
+            format!("expected 4 fields 'x y z r', found {}", toks.len()),
+        ));
+    }
+    let mut c = [0.0; 3];
+    for k in 0..3 {
+        c[k] = parse_finite(path, n, toks[k], AXES[k])?;
+        if centres_inside {
+            if let Some(m) = centre_problem(c[k], k, b) {
+                return Err(PluginError::at(path, n, toks[k], m));
+            }
+        }
+    }
+    let r = parse_finite(path, n, toks[3], "radius")?;
+    if let Some(m) = radius_problem(r, b) {
+        return Err(PluginError::at(path, n, toks[3], m));
+    }
+    Ok((c, r))
+}
+
 /// Box edges given by the user (`--box`), checked.
 pub(crate) fn option_box(edges: [f64; 3]) -> Result<PeriodicBox, PluginError> {
     for e in edges {

@@ -5,9 +5,7 @@
 //! ([`crate::fold`]), keeping the copy that was already inside the box.
 
 use crate::fold::{fold, resolve_tolerance, Candidate};
-use crate::input::{
-    decode, numbered_lines, option_box, parse_finite, radius_problem, read_bytes, validated, AXES,
-};
+use crate::input::{decode, numbered_lines, option_box, parse_sphere_tokens, read_bytes, validated};
 use crate::text_format::{has_magic, MAGIC};
 use foamexport_api::{PluginError, Provenance, ReadOptions, ReadOutcome, Reader, Scene, Sphere};
 use std::path::Path;
@@ -48,22 +46,7 @@ pub fn read_plain(path: &Path, options: &ReadOptions) -> Result<ReadOutcome, Plu
         if toks.is_empty() {
             continue;
         }
-        if toks.len() != 4 {
-            return Err(PluginError::at(
-                path,
-                n,
-                line,
-                format!("expected 4 fields 'x y z r', found {}", toks.len()),
-            ));
-        }
-        let mut c = [0.0; 3];
-        for k in 0..3 {
-            c[k] = parse_finite(path, n, toks[k], AXES[k])?;
-        }
-        let r = parse_finite(path, n, toks[3], "radius")?;
-        if let Some(m) = radius_problem(r, &b) {
-            return Err(PluginError::at(path, n, toks[3], m));
-        }
+        let (c, r) = parse_sphere_tokens(path, n, line, &toks, &b, false)?;
         let inside = b.contains(c);
         if !inside {
             wrapped += 1;

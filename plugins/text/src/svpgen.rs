@@ -8,7 +8,7 @@
 //! we say so rather than export a wrong foam.
 
 use crate::fold::{fold, resolve_tolerance, Candidate};
-use crate::input::{decode, edge_problem, numbered_lines, parse_finite, radius_problem, read_bytes};
+use crate::input::{decode, edge_problem, numbered_lines, parse_finite, parse_sphere_tokens, read_bytes};
 use foamexport_api::{PeriodicBox, PluginError, Provenance, ReadOptions, ReadOutcome, Reader, Scene, Sphere};
 use std::path::{Path, PathBuf};
 
@@ -121,22 +121,7 @@ pub fn read_svpgen(path: &Path, options: &ReadOptions) -> Result<ReadOutcome, Pl
         if toks.is_empty() {
             continue;
         }
-        if toks.len() != 4 {
-            return Err(PluginError::at(
-                path,
-                n,
-                line,
-                format!("expected 4 fields 'x y z r', found {}", toks.len()),
-            ));
-        }
-        let mut raw = [0.0; 3];
-        for k in 0..3 {
-            raw[k] = parse_finite(path, n, toks[k], crate::input::AXES[k])?;
-        }
-        let r = parse_finite(path, n, toks[3], "radius")?;
-        if let Some(m) = radius_problem(r, &b) {
-            return Err(PluginError::at(path, n, toks[3], m));
-        }
+        let (raw, r) = parse_sphere_tokens(path, n, line, &toks, &b, false)?;
         let shifted = [
             raw[0] + 0.5 * b.edges[0],
             raw[1] + 0.5 * b.edges[1],

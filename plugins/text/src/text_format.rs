@@ -7,7 +7,7 @@
 //! gives the same bytes. See `docs/formats.md`.
 
 use crate::input::{
-    centre_problem, decode, edge_problem, numbered_lines, parse_finite, radius_problem, validated, AXES,
+    decode, edge_problem, numbered_lines, parse_finite, parse_sphere_tokens, validated, AXES,
 };
 use foamexport_api::{PeriodicBox, PluginError, Provenance, ReadOptions, Scene, Sphere};
 use std::collections::BTreeMap;
@@ -242,25 +242,7 @@ pub fn parse_text(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<Sc
             }
         };
         let toks: Vec<&str> = line.split_whitespace().collect();
-        if toks.len() != 4 {
-            return Err(PluginError::at(
-                path,
-                n,
-                line,
-                format!("expected 4 fields 'x y z r', found {}", toks.len()),
-            ));
-        }
-        let mut c = [0.0; 3];
-        for k in 0..3 {
-            c[k] = parse_finite(path, n, toks[k], AXES[k])?;
-            if let Some(m) = centre_problem(c[k], k, &b) {
-                return Err(PluginError::at(path, n, toks[k], m));
-            }
-        }
-        let r = parse_finite(path, n, toks[3], "radius")?;
-        if let Some(m) = radius_problem(r, &b) {
-            return Err(PluginError::at(path, n, toks[3], m));
-        }
+        let (c, r) = parse_sphere_tokens(path, n, line, &toks, &b, true)?;
         spheres.push(Sphere { centre: c, radius: r });
     }
 
