@@ -45,12 +45,13 @@ pub fn lognormal_parameters(m: f64, s: f64) -> (f64, f64) {
 
 const MAX_REJECT_FACTOR: usize = 1000;
 
+/// `n` draws kept within `[lo, hi]` by resampling (bounded: an error after too many rejects).
 fn truncated(
     n: usize,
     rng: &mut ChaCha8Rng,
     (lo, hi): (f64, f64),
     mut draw: impl FnMut(&mut ChaCha8Rng) -> f64,
-) -> Result<(Vec<f64>, usize), GenerateError> {
+) -> Result<DrawnSizes, GenerateError> {
     let mut out = Vec::with_capacity(n);
     let mut rejected = 0usize;
     while out.len() < n {
@@ -68,7 +69,20 @@ fn truncated(
             }
         }
     }
-    Ok((out, rejected))
+    Ok(DrawnSizes {
+        diameters: out,
+        rejected,
+        bounds: Some((lo, hi)),
+    })
+}
+
+/// A size law that `rand_distr` refuses for this std.
+fn law_error(s: f64, e: impl std::fmt::Display) -> GenerateError {
+    GenerateError::InvalidParameter {
+        name: "std_diameter",
+        value: s.to_string(),
+        reason: e.to_string(),
+    }
 }
 
 /// Draw `params.count` diameters.
@@ -82,33 +96,13 @@ pub fn draw_diameters(params: &GeneratorParams, rng: &mut ChaCha8Rng) -> Result<
             bounds: Some((m, m)),
         }),
         SizeDistribution::Normal => {
-            let b = normal_bounds(m, s);
-            let law = Normal::new(m, s).map_err(|e| GenerateError::InvalidParameter {
-                name: "std_diameter",
-                value: s.to_string(),
-                reason: e.to_string(),
-            })?;
-            let (d, rejected) = truncated(n, rng, b, |r| law.sample(r))?;
-            Ok(DrawnSizes {
-                diameters: d,
-                rejected,
-                bounds: Some(b),
-            })
+            let law = Normal::new(m, s).map_err(|e| law_error(s, e))?;
+            truncated(n, rng, normal_bounds(m, s), |r| law.sample(r))
         }
         SizeDistribution::LogNormal => {
-            let b = lognormal_bounds(m, s);
             let (mu, sg) = lognormal_parameters(m, s);
-            let law = LogNormal::new(mu, sg).map_err(|e| GenerateError::InvalidParameter {
-                name: "std_diameter",
-                value: s.to_string(),
-                reason: e.to_string(),
-            })?;
-            let (d, rejected) = truncated(n, rng, b, |r| law.sample(r))?;
-            Ok(DrawnSizes {
-                diameters: d,
-                rejected,
-                bounds: Some(b),
-            })
+            let law = LogNormal::new(mu, sg).map_err(|e| law_error(s, e))?;
+            truncated(n, rng, lognormal_bounds(m, s), |r| law.sample(r))
         }
         SizeDistribution::File(path) => {
             let text = std::fs::read_to_string(path).map_err(|e| GenerateError::Io {
