@@ -16,3 +16,4 @@ python3 -c 'import OCP, gmsh' 2>/dev/null || pip install --quiet cadquery-ocp gm
 # STL exporter acceptance tests (plugins/stl/tests/external.rs): admesh and trimesh.
 command -v admesh >/dev/null 2>&1 || { export DEBIAN_FRONTEND=noninteractive; apt-get update -q && apt-get install -y -q admesh; }
 python3 -c 'import trimesh' 2>/dev/null || pip install --quiet trimesh
+python3 -c 'import numpy' 2>/dev/null || pip install --quiet numpy

@@ -132,6 +132,15 @@ pub struct RunArgs {
     /// STEP: which bodies to write: `fluid`, `solid` or `both` (default).
     #[arg(long)]
     pub step_body: Option<String>,
+    /// .geo: `step` (merge the exact STEP, default) or `occ` (OpenCASCADE primitives + BooleanFragments).
+    #[arg(long)]
+    pub geo_mode: Option<String>,
+    /// .geo: largest mesh element size, metres (default 0.3 × mean radius).
+    #[arg(long, value_parser = parse_length)]
+    pub mesh_size: Option<f64>,
+    /// .geo: also mesh the script with gmsh (on PATH) and compare meshed and exact volumes.
+    #[arg(long)]
+    pub check_mesh: bool,
     /// No summary or progress on stderr.
     #[arg(short, long)]
     pub quiet: bool,
@@ -150,11 +159,18 @@ impl RunArgs {
             ("closed-pores", &self.closed_pores),
             ("step-mode", &self.step_mode),
             ("step-body", &self.step_body),
+            ("geo-mode", &self.geo_mode),
         ];
         for (k, v) in named {
             if let Some(v) = v {
                 m.insert(k.to_string(), v.clone());
             }
+        }
+        if self.check_mesh {
+            m.insert("check-mesh".to_string(), "true".to_string());
+        }
+        if let Some(h) = self.mesh_size {
+            m.insert("mesh-size".to_string(), format!("{h:e}"));
         }
         if let Some(e) = self.max_edge {
             m.insert("max-edge".to_string(), format!("{e:e}"));

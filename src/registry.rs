@@ -34,6 +34,7 @@ impl Registry {
         r.add(foamexport_text::exporters(), foamexport_text::readers());
         r.add(foamexport_stl::exporters(), foamexport_stl::readers());
         r.add(foamexport_step::exporters(), foamexport_step::readers());
+        r.add(foamexport_geo::exporters(), foamexport_geo::readers());
         r
     }
 

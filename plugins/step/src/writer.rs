@@ -12,11 +12,12 @@
 
 use crate::entities::{logical, perpendicular, string, Data};
 use crate::geom::point_in_sphere_face;
-use crate::geom::{v3, V3};
+use crate::geom::{v3, Arc, HalfEdge, V3};
 use crate::nesting::{assign_voids, stored_loops};
 use crate::{Body, Units};
 use foamexport_brep::measure::region_volume;
 use foamexport_brep::{Brep, Curve, Region, Surface};
+use rayon::prelude::*;
 use std::fmt::Write;
 
 /// What the header says.
@@ -104,8 +105,10 @@ pub fn finish(mut d: Data, solids: &[usize], units: Units, min_edge: f64, header
 /// Caches so that each B-rep entity is written once.
 struct Ids {
     vertex: Vec<usize>,
-    edge: Vec<usize>,
-    oriented: Vec<[usize; 2]>,
+    /// Per B-rep edge: the `EDGE_CURVE`s of its pieces (see [`seam_splits`]), in stored order.
+    edge: Vec<Vec<usize>>,
+    /// Per B-rep edge and sense: the `ORIENTED_EDGE`s of its pieces in traversal order.
+    oriented: Vec<[Vec<usize>; 2]>,
     loops: Vec<Vec<usize>>,
     surface: Vec<usize>,
     face: Vec<[usize; 2]>,
@@ -117,6 +120,11 @@ struct BrepWriter<'a> {
     b: &'a Brep,
     d: &'a mut Data,
     ids: Ids,
+    /// Per scene sphere: see [`sphere_frames`].
+    frames: Vec<Option<(V3, V3)>>,
+    /// Per B-rep edge: angles (radians from the start, about the stored normal) where it is
+    /// split: see [`seam_splits`].
+    splits: Vec<Vec<f64>>,
 }
 
 impl BrepWriter<'_> {
@@ -128,15 +136,15 @@ impl BrepWriter<'_> {
         self.ids.vertex[v]
     }
 
-    fn edge(&mut self, e: usize) -> usize {
-        if self.ids.edge[e] != NONE {
-            return self.ids.edge[e];
+    fn edge(&mut self, e: usize) -> Vec<usize> {
+        if !self.ids.edge[e].is_empty() {
+            return self.ids.edge[e].clone();
         }
         let ed = &self.b.edges[e];
         let (vs, ve) = (self.vertex(ed.start), self.vertex(ed.end));
         let ps = v3(self.b.vertices[ed.start].position);
         let pe = v3(self.b.vertices[ed.end].position);
-        let curve = match ed.curve {
+        let pieces = match ed.curve {
             Curve::Arc {
                 centre,
                 normal,
@@ -153,29 +161,50 @@ impl BrepWriter<'_> {
                 };
                 let pl = self.d.placement(&q, &n, &refd);
                 let r = self.d.length(radius);
-                self.d.add(&format!("CIRCLE('',#{pl},{r})"))
+                let curve = self.d.add(&format!("CIRCLE('',#{pl},{r})"));
+                let v = n.cross(&refd);
+                let mut ends = vec![vs];
+                for t in self.splits[e].clone() {
+                    let pt = self.d.point(&(q + (refd * t.cos() + v * t.sin()) * radius));
+                    ends.push(self.d.add(&format!("VERTEX_POINT('',#{pt})")));
+                }
+                ends.push(ve);
+                ends.windows(2)
+                    .map(|w| {
+                        self.d
+                            .add(&format!("EDGE_CURVE('',#{},#{},#{curve},.T.)", w[0], w[1]))
+                    })
+                    .collect()
             }
             Curve::Segment => {
                 let p = self.d.point(&ps);
                 let dir = self.d.direction(&(pe - ps).normalize());
                 let len = self.d.length((pe - ps).norm());
                 let vec = self.d.add(&format!("VECTOR('',#{dir},{len})"));
-                self.d.add(&format!("LINE('',#{p},#{vec})"))
+                let curve = self.d.add(&format!("LINE('',#{p},#{vec})"));
+                vec![self.d.add(&format!("EDGE_CURVE('',#{vs},#{ve},#{curve},.T.)"))]
             }
         };
-        self.ids.edge[e] = self.d.add(&format!("EDGE_CURVE('',#{vs},#{ve},#{curve},.T.)"));
-        self.ids.edge[e]
+        self.ids.edge[e] = pieces.clone();
+        pieces
     }
 
-    fn oriented(&mut self, e: usize, fwd: bool) -> usize {
+    fn oriented(&mut self, e: usize, fwd: bool) -> Vec<usize> {
         let k = usize::from(!fwd);
-        if self.ids.oriented[e][k] == NONE {
-            let ec = self.edge(e);
-            self.ids.oriented[e][k] = self
-                .d
-                .add(&format!("ORIENTED_EDGE('',*,*,#{ec},{})", logical(fwd)));
+        if self.ids.oriented[e][k].is_empty() {
+            let mut pieces = self.edge(e);
+            if !fwd {
+                pieces.reverse();
+            }
+            self.ids.oriented[e][k] = pieces
+                .iter()
+                .map(|ec| {
+                    self.d
+                        .add(&format!("ORIENTED_EDGE('',*,*,#{ec},{})", logical(fwd)))
+                })
+                .collect();
         }
-        self.ids.oriented[e][k]
+        self.ids.oriented[e][k].clone()
     }
 
     fn edge_loop(&mut self, f: usize, l: usize) -> usize {
@@ -184,9 +213,10 @@ impl BrepWriter<'_> {
         }
         if self.ids.loops[f][l] == NONE {
             let mut list = String::new();
-            for (i, &(e, fwd)) in self.b.faces[f].loops[l].iter().enumerate() {
-                let oe = self.oriented(e, fwd);
-                let _ = write!(list, "{}#{oe}", if i == 0 { "" } else { "," });
+            for &(e, fwd) in &self.b.faces[f].loops[l] {
+                for oe in self.oriented(e, fwd) {
+                    let _ = write!(list, "{}#{oe}", if list.is_empty() { "" } else { "," });
+                }
             }
             self.ids.loops[f][l] = self.d.add(&format!("EDGE_LOOP('',({list}))"));
         }
@@ -199,9 +229,14 @@ impl BrepWriter<'_> {
         }
         let bx = &self.b.periodic_box;
         let id = match self.b.faces[f].surface {
-            Surface::Sphere { centre, radius, .. } => {
-                let axis = sphere_axis(self.b, f);
-                let pl = self.d.placement(&v3(centre), &axis, &perpendicular(&axis));
+            Surface::Sphere {
+                centre,
+                radius,
+                instance,
+            } => {
+                let (axis, reference) =
+                    self.frames[self.b.instances[instance].sphere].unwrap_or_else(|| (V3::z(), V3::x()));
+                let pl = self.d.placement(&v3(centre), &axis, &reference);
                 let r = self.d.length(radius);
                 self.d.add(&format!("SPHERICAL_SURFACE('',#{pl},{r})"))
             }
@@ -304,13 +339,17 @@ impl BrepWriter<'_> {
 
 /// Write the bodies of `b` selected by `body`; returns the solid ids.
 pub fn write_brep(b: &Brep, body: Body, d: &mut Data) -> Result<Vec<usize>, String> {
+    let frames = sphere_frames(b);
+    let splits = seam_splits(b, &frames);
     let mut w = BrepWriter {
         b,
         d,
+        frames,
+        splits,
         ids: Ids {
             vertex: vec![NONE; b.vertices.len()],
-            edge: vec![NONE; b.edges.len()],
-            oriented: vec![[NONE; 2]; b.edges.len()],
+            edge: vec![Vec::new(); b.edges.len()],
+            oriented: vec![[Vec::new(), Vec::new()]; b.edges.len()],
             loops: vec![Vec::new(); b.faces.len()],
             surface: vec![NONE; b.faces.len()],
             face: vec![[NONE; 2]; b.faces.len()],
@@ -326,40 +365,152 @@ pub fn write_brep(b: &Brep, body: Body, d: &mut Data) -> Result<Vec<usize>, Stri
     Ok(solids)
 }
 
-/// Polar axis of the `SPHERICAL_SURFACE` of spherical face `f`.
+/// One `(polar axis, reference direction)` per scene sphere, shared by all its periodic
+/// images: [`sphere_frame`] of the sphere's faces; `None` for spheres with no face.
+fn sphere_frames(b: &Brep) -> Vec<Option<(V3, V3)>> {
+    let n = b.instances.iter().map(|i| i.sphere + 1).max().unwrap_or(0);
+    let mut faces_of: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (f, face) in b.faces.iter().enumerate() {
+        if let Surface::Sphere { instance, .. } = face.surface {
+            faces_of[b.instances[instance].sphere].push(f);
+        }
+    }
+    faces_of
+        .par_iter()
+        .map(|fs| (!fs.is_empty()).then(|| sphere_frame(b, fs)))
+        .collect()
+}
+
+/// (centre, radius, stored loops) of each spherical face in `faces`.
+type SphereFaces = Vec<(V3, f64, Vec<Vec<HalfEdge>>)>;
+
+/// Polar axis and reference direction of the `SPHERICAL_SURFACE`s of one scene sphere, given
+/// all its faces (on every periodic image).
 ///
-/// OCC parametrises a sphere by longitude/latitude about this axis; a face whose loops wind
-/// around a pole gets pcurves spanning more than one period and fails `BRepCheck` (seen on
-/// the SVPGen fixture with a fixed z axis). So the axis is chosen per face: towards the centre
-/// of one of its circles, whose cap beyond the circle is buried in the neighbour ball or lies
-/// outside the box, so that pole is never on the face; the first such circle (in loop order)
-/// whose antipodal pole is not on the face either wins. Deterministic.
-fn sphere_axis(b: &Brep, f: usize) -> V3 {
-    let Surface::Sphere { centre, radius, .. } = b.faces[f].surface else {
-        return V3::z();
+/// Why one frame for a sphere and all its images: OCC's reader gives every face that winds
+/// around the polar axis a seam edge (the half meridian at longitude 0). A circle on a box side
+/// bounds a face of one image on the min side and of another on the max side; with translated
+/// frames their seams are translates, so [`seam_splits`] cuts the two circles at translated
+/// points and the two sides stay congruent, as gmsh's periodic meshing needs.
+///
+/// Axis: towards the centre of a window (contact circle), whose cap is buried in the neighbour,
+/// the first (faces, then loop order) whose antipodal pole is off every face too, else the first
+/// with one pole off (OCC then closes the face at the other pole with a degenerated edge); a
+/// sphere without windows keeps z. Reference direction: [`perpendicular`] to the axis.
+/// Measured alternatives on the N = 100 REV: a seam turned as far as possible from every
+/// circle gave OCC volumes off by 1.0e-6 of the box, one crossing the loops the fewest times
+/// 1.5e-6 (and fewer faces split by OCC's reader: 4 spheres instead of 6), this one 3.9e-8.
+/// Deterministic.
+fn sphere_frame(b: &Brep, faces: &[usize]) -> (V3, V3) {
+    let data: SphereFaces = faces
+        .iter()
+        .filter_map(|&f| match b.faces[f].surface {
+            Surface::Sphere { centre, radius, .. } => Some((v3(centre), radius, stored_loops(b, f))),
+            Surface::Plane { .. } => None,
+        })
+        .collect();
+    let on_a_face = |u: &V3| {
+        data.iter()
+            .any(|(c, r, loops)| point_in_sphere_face(loops, c, *r, &(c + u * *r)))
     };
-    let c = v3(centre);
-    let loops = stored_loops(b, f);
-    let mut first = None;
-    for h in loops.iter().flatten() {
-        if let Some(a) = &h.arc {
+    let mut one_pole_off = None;
+    for (c, r, loops) in &data {
+        for a in loops.iter().flatten().filter_map(|h| h.arc.as_ref()) {
+            if on_box_side(b, a) {
+                continue;
+            }
             let d = a.q - c;
-            // A great circle (centre at c) gives no buried pole direction: use its normal,
-            // whose two poles are on either side; accepted only if both are off the face.
-            let u = if d.norm() > 1e-9 * radius {
-                d.normalize()
-            } else {
-                a.n
-            };
-            first.get_or_insert(u);
-            let south = c - u * radius;
-            let north = c + u * radius;
-            if !point_in_sphere_face(&loops, &c, radius, &south)
-                && !point_in_sphere_face(&loops, &c, radius, &north)
-            {
-                return u;
+            let u = if d.norm() > 1e-9 * r { d.normalize() } else { a.n };
+            let (north, south) = (on_a_face(&u), on_a_face(&-u));
+            if !north && !south {
+                return (u, perpendicular(&u));
+            }
+            if one_pole_off.is_none() && (!north || !south) {
+                one_pole_off = Some(if north { -u } else { u });
             }
         }
     }
-    first.unwrap_or_else(V3::z)
+    let u = one_pole_off.unwrap_or_else(V3::z);
+    (u, perpendicular(&u))
+}
+
+/// Whether arc `a` lies on a side of the box (its circle is a sphere's section by the side).
+fn on_box_side(b: &Brep, a: &Arc) -> bool {
+    let bx = &b.periodic_box;
+    (0..3).any(|k| {
+        let tol = 1e-9 * bx.edges[k];
+        a.n[k].abs() > 1.0 - 1e-12
+            && ((a.q[k] - bx.origin[k]).abs() < tol || (a.q[k] - bx.origin[k] - bx.edges[k]).abs() < tol)
+    })
+}
+
+/// Smallest angle (radians along the arc) between a split and an arc end or another split.
+const SPLIT_GAP: f64 = 1e-6;
+
+/// Angles θ ∈ (0, sweep), about the arc's normal from `p0`, where arc `a` (starting at `p0`)
+/// meets the seam of the sphere centred at `c` with frame `(z, x)`.
+fn seam_crossings(a: &Arc, p0: &V3, c: &V3, (z, x): (&V3, &V3)) -> Vec<f64> {
+    let (q, n, rho, sweep) = (&a.q, &a.n, a.rho, a.sweep);
+    let y = z.cross(x);
+    let u = (p0 - q) / rho;
+    let v = n.cross(&u);
+    // (q − c)·y + ρ (cos θ u·y + sin θ v·y) = 0 on the seam's plane.
+    let (ca, cb, d) = (rho * u.dot(&y), rho * v.dot(&y), (q - c).dot(&y));
+    let m = ca.hypot(cb);
+    if m == 0.0 || d.abs() >= m {
+        return Vec::new();
+    }
+    let phase = cb.atan2(ca);
+    let spread = (-d / m).clamp(-1.0, 1.0).acos();
+    [phase + spread, phase - spread]
+        .iter()
+        .map(|t| t.rem_euclid(std::f64::consts::TAU))
+        .filter(|&t| t > SPLIT_GAP && t < sweep - SPLIT_GAP)
+        .filter(|&t| (q + (u * t.cos() + v * t.sin()) * rho - c).dot(x) > 0.0)
+        .collect()
+}
+
+/// Per B-rep edge, the angles (from its start, about its stored normal) where it is split so
+/// that every seam of [`sphere_frames`] starts and ends at vertices.
+///
+/// Why: OCC's reader needs a vertex wherever a seam meets a face's boundary and splits the
+/// edge itself when there is none — in each copy of a box side differently, which breaks the
+/// congruence of the min and max sides that periodic meshing needs. Splitting every arc where
+/// it crosses the seam of a sphere it lies on leaves OCC nothing to split; the split points
+/// of a box-side circle and of its periodic partner are translates because the frames are.
+fn seam_splits(b: &Brep, frames: &[Option<(V3, V3)>]) -> Vec<Vec<f64>> {
+    let mut splits: Vec<Vec<f64>> = vec![Vec::new(); b.edges.len()];
+    for face in &b.faces {
+        let Surface::Sphere { centre, instance, .. } = face.surface else {
+            continue;
+        };
+        let Some((z, x)) = frames[b.instances[instance].sphere] else {
+            continue;
+        };
+        let c = v3(centre);
+        for &(e, _) in face.loops.iter().flatten() {
+            let ed = &b.edges[e];
+            if let Curve::Arc {
+                centre,
+                normal,
+                radius,
+                sweep,
+            } = ed.curve
+            {
+                let p0 = v3(b.vertices[ed.start].position);
+                let arc = Arc {
+                    q: v3(centre),
+                    n: v3(normal),
+                    rho: radius,
+                    sweep,
+                };
+                splits[e].extend(seam_crossings(&arc, &p0, &c, (&z, &x)));
+            }
+        }
+    }
+    for s in &mut splits {
+        s.sort_by(f64::total_cmp);
+        s.dedup_by(|a, b| (*a - *b).abs() < SPLIT_GAP);
+    }
+    splits
 }

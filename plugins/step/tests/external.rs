@@ -114,13 +114,11 @@ fn occ_and_gmsh_accept_svpgen() {
     accept_dim(&sv, &[], "svpgen", 2);
 }
 
-/// KNOWN FAILURE (ignored): on random 30-sphere scenes every solid passes
-/// `BRepCheck_Analyzer` and our own check agrees with the exact measure to 1e-16, but OCC's
-/// `VolumeProperties` is off by 3.7e-6 (fluid) / 5.3e-6 (solid) of the box for seed 1, and
-/// its fluid + solid is not the box: OCC integrates some face wrongly. Not yet diagnosed
-/// (docs/step.md). Run with `--ignored`.
+/// Random 30-sphere scenes: OCC's volumes within 1e-6 of the box. This failed (3.7e-6 /
+/// 5.3e-6 of the box for seed 1) until every sphere got one frame shared by its images and
+/// every arc was split where it crosses a seam (`writer::seam_splits`): OCC's reader had been
+/// splitting loops itself and integrating some faces wrongly.
 #[test]
-#[ignore]
 fn occ_random_scenes_volume() {
     if !have_python() {
         return;

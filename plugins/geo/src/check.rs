@@ -1,0 +1,391 @@
+//! Checks of a `.geo` script written by us: the statements parse, every file it merges exists
+//! (a merged STEP is checked by the STEP plugin's own check), every volume it names exists, and
+//! the physical groups cover both regions and all seven patches. Optionally
+//! ([`mesh_check`]) gmsh meshes it and the meshed volumes are compared with the exact ones.
+
+use crate::script::GROUPS;
+use foamexport_api::{CheckOutcome, PluginError};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// One statement of the script: its text (comments removed) and first line number.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Statement {
+    /// Text without the trailing `;`, whitespace-trimmed.
+    pub text: String,
+    /// 1-based line where it starts.
+    pub line: usize,
+}
+
+/// Split a script into statements at `;` outside strings and comments. `For`/`If` headers and
+/// `EndFor`/`EndIf`/`Else` come out as statements of their own too, joined to the next one —
+/// good enough for the structural checks here.
+pub fn statements(text: &str) -> Result<Vec<Statement>, String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut start = 1;
+    let mut line = 1;
+    let mut chars = text.chars().peekable();
+    let mut in_str = false;
+    while let Some(c) = chars.next() {
+        if c == '\n' {
+            line += 1;
+        }
+        if in_str {
+            cur.push(c);
+            if c == '"' {
+                in_str = false;
+            }
+            continue;
+        }
+        match c {
+            '"' => {
+                in_str = true;
+                cur.push(c);
+            }
+            '/' if chars.peek() == Some(&'/') => {
+                for d in chars.by_ref() {
+                    if d == '\n' {
+                        line += 1;
+                        cur.push(' ');
+                        break;
+                    }
+                }
+            }
+            ';' => {
+                let t = cur.trim().to_string();
+                if !t.is_empty() {
+                    out.push(Statement { text: t, line: start });
+                }
+                cur.clear();
+                start = line;
+            }
+            _ => {
+                if cur.trim().is_empty() && !c.is_whitespace() {
+                    start = line;
+                }
+                cur.push(c);
+            }
+        }
+    }
+    if in_str {
+        return Err(format!("line {start}: unterminated string"));
+    }
+    let rest = cur.trim();
+    if !rest.is_empty() && !rest.ends_with("EndFor") && !rest.ends_with("EndIf") {
+        return Err(format!("line {start}: statement without ';': {rest:?}"));
+    }
+    Ok(out)
+}
+
+fn quoted(s: &str) -> Option<&str> {
+    let a = s.find('"')?;
+    let b = s[a + 1..].find('"')?;
+    Some(&s[a + 1..a + 1 + b])
+}
+
+/// Integer after `key` in a statement like `fluid() = {1:7}` → (1, 7).
+fn range(s: &str) -> Option<(usize, usize)> {
+    let a = s.find('{')?;
+    let b = s.find('}')?;
+    let (x, y) = s[a + 1..b].split_once(':')?;
+    Some((x.trim().parse().ok()?, y.trim().parse().ok()?))
+}
+
+/// Names of the solids of a STEP file in file order (`fluid…` / `solid…`).
+fn step_solid_names(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for l in text.lines() {
+        for key in ["=MANIFOLD_SOLID_BREP('", "=BREP_WITH_VOIDS('"] {
+            if let Some(i) = l.find(key) {
+                let r = &l[i + key.len()..];
+                if let Some(j) = r.find('\'') {
+                    out.push(r[..j].to_string());
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The structural check of script `file` (text `text`).
+pub fn script_check(file: &Path, text: &str) -> CheckOutcome {
+    let mut figures = BTreeMap::new();
+    let mut problems = Vec::new();
+    let sts = match statements(text) {
+        Ok(s) => s,
+        Err(e) => {
+            return CheckOutcome {
+                name: "geo-script".into(),
+                file: file.to_path_buf(),
+                passed: false,
+                figures,
+                message: format!("{}: {e}", file.display()),
+            }
+        }
+    };
+    figures.insert("statements".into(), sts.len() as f64);
+    let dir = file.parent().unwrap_or(Path::new("."));
+    let mut merged = Vec::new();
+    for s in &sts {
+        if s.text.starts_with("Merge") {
+            match quoted(&s.text) {
+                Some(f) => {
+                    let p = dir.join(f);
+                    if !p.is_file() {
+                        problems.push(format!(
+                            "line {}: merged file {} does not exist",
+                            s.line,
+                            p.display()
+                        ));
+                    }
+                    merged.push(p);
+                }
+                None => problems.push(format!("line {}: Merge without a file name", s.line)),
+            }
+        }
+    }
+    for (k, name) in GROUPS.iter().enumerate() {
+        let kind = if k < 2 {
+            "Physical Volume"
+        } else {
+            "Physical Surface"
+        };
+        let want = format!("{kind}(\"{name}\", {})", k + 1);
+        if !sts.iter().any(|s| s.text.contains(&want)) {
+            problems.push(format!("no {want} group"));
+        }
+    }
+    let fluid = sts
+        .iter()
+        .find(|s| s.text.starts_with("fluid() = {") && s.text.contains(':'));
+    let solid = sts
+        .iter()
+        .find(|s| s.text.starts_with("solid() = {") && s.text.contains(':'));
+    if let Some(step) = merged.iter().find(|p| p.extension().is_some_and(|e| e == "step")) {
+        // Step mode: the volume ranges must be the file's solids, fluid first.
+        let names = std::fs::read_to_string(step)
+            .map(|t| step_solid_names(&t))
+            .unwrap_or_default();
+        let nf = names.iter().take_while(|n| n.starts_with("fluid")).count();
+        let ns = names.len() - nf;
+        figures.insert("fluid_volumes".into(), nf as f64);
+        figures.insert("solid_volumes".into(), ns as f64);
+        match (fluid.and_then(|s| range(&s.text)), solid.and_then(|s| range(&s.text))) {
+            (Some(f), Some(sd)) if f == (1, nf) && sd == (nf + 1, nf + ns) && nf > 0 && ns > 0 => {}
+            (f, sd) => problems.push(format!(
+                "volume ranges fluid {f:?} / solid {sd:?} do not match the {nf} fluid and {ns} solid solids of {}",
+                step.display()
+            )),
+        }
+        if names.iter().skip(nf).any(|n| !n.starts_with("solid")) {
+            problems.push(format!(
+                "{}: fluid and solid solids are interleaved",
+                step.display()
+            ));
+        }
+    } else {
+        // Occ mode: spheres 2..=n+1 defined and fragmented with the box.
+        let spheres = sts.iter().filter(|s| s.text.starts_with("Sphere(")).count();
+        figures.insert("spheres".into(), spheres as f64);
+        let boxes = sts.iter().filter(|s| s.text.starts_with("Box(1)")).count();
+        let frag = format!(
+            "BooleanFragments{{ Volume{{1}}; Delete; }}{{ Volume{{2:{}}}; Delete; }}",
+            spheres + 1
+        );
+        if boxes != 1 {
+            problems.push("no Box(1)".into());
+        }
+        if spheres == 0 || !text.contains(&frag) {
+            problems.push(format!("the {spheres} spheres are not fragmented with the box"));
+        }
+        for (k, s) in sts.iter().filter(|s| s.text.starts_with("Sphere(")).enumerate() {
+            if !s.text.starts_with(&format!("Sphere({})", k + 2)) {
+                problems.push(format!("line {}: sphere tags are not 2, 3, … in order", s.line));
+                break;
+            }
+        }
+    }
+    let passed = problems.is_empty();
+    CheckOutcome {
+        name: "geo-script".into(),
+        file: file.to_path_buf(),
+        passed,
+        figures,
+        message: if passed {
+            format!(
+                "{} statements; merged files exist; volumes and the 9 physical groups (fluid, solid, interface, 6 sides) defined",
+                sts.len()
+            )
+        } else {
+            problems.join("; ")
+        },
+    }
+}
+
+/// Volumes of physical volumes 1 (fluid) and 2 (solid) of an ASCII msh 2.2 file, in the
+/// file's unit cubed.
+pub fn msh22_volumes(text: &str) -> Result<(f64, f64, usize), String> {
+    let mut lines = text.lines();
+    let mut nodes: Vec<[f64; 3]> = Vec::new();
+    let mut index = std::collections::HashMap::new();
+    let (mut f, mut s, mut n) = (0.0, 0.0, 0);
+    while let Some(l) = lines.next() {
+        match l.trim() {
+            "$Nodes" => {
+                let count: usize = lines
+                    .next()
+                    .and_then(|x| x.trim().parse().ok())
+                    .ok_or("bad $Nodes")?;
+                for _ in 0..count {
+                    let v: Vec<f64> = lines
+                        .next()
+                        .ok_or("short $Nodes")?
+                        .split_whitespace()
+                        .map(|x| x.parse::<f64>().map_err(|e| e.to_string()))
+                        .collect::<Result<_, _>>()?;
+                    if v.len() < 4 {
+                        return Err("bad node line".into());
+                    }
+                    index.insert(v[0] as usize, nodes.len());
+                    nodes.push([v[1], v[2], v[3]]);
+                }
+            }
+            "$Elements" => {
+                let count: usize = lines
+                    .next()
+                    .and_then(|x| x.trim().parse().ok())
+                    .ok_or("bad $Elements")?;
+                for _ in 0..count {
+                    let v: Vec<usize> = lines
+                        .next()
+                        .ok_or("short $Elements")?
+                        .split_whitespace()
+                        .map(|x| x.parse::<usize>().map_err(|e| e.to_string()))
+                        .collect::<Result<_, _>>()?;
+                    if v.len() < 3 || v[1] != 4 {
+                        continue;
+                    }
+                    let ntags = v[2];
+                    let phys = v[3];
+                    let ids = &v[3 + ntags..];
+                    if ids.len() != 4 {
+                        return Err("bad tetrahedron".into());
+                    }
+                    let p: Vec<[f64; 3]> = ids
+                        .iter()
+                        .map(|i| index.get(i).map(|&k| nodes[k]).ok_or("unknown node"))
+                        .collect::<Result<_, _>>()?;
+                    let d = |a: [f64; 3], b: [f64; 3]| [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+                    let (a, b, c) = (d(p[0], p[1]), d(p[0], p[2]), d(p[0], p[3]));
+                    let vol = (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+                        + a[2] * (b[0] * c[1] - b[1] * c[0]))
+                        .abs()
+                        / 6.0;
+                    n += 1;
+                    match phys {
+                        1 => f += vol,
+                        2 => s += vol,
+                        _ => {}
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok((f, s, n))
+}
+
+/// Mesh `file` with the `gmsh` binary on PATH and compare the tetrahedra volumes (m³, after
+/// dividing by `unit³`) with `exact` = (fluid, solid) within `rel_tol`.
+pub fn mesh_check(
+    file: &Path,
+    exact: (f64, f64),
+    unit_m: f64,
+    rel_tol: f64,
+) -> Result<CheckOutcome, PluginError> {
+    let dir = tempfile_dir(file)?;
+    let msh = dir.join("check.msh");
+    let t = std::time::Instant::now();
+    let run = std::process::Command::new("gmsh")
+        .arg(file)
+        .args(["-3", "-format", "msh22", "-o"])
+        .arg(&msh)
+        .output()
+        .map_err(|e| PluginError::BadInput(format!("geo: --check-mesh needs gmsh on PATH: {e}")))?;
+    let secs = t.elapsed().as_secs_f64();
+    let text = std::fs::read_to_string(&msh).unwrap_or_default();
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut figures = BTreeMap::new();
+    figures.insert("gmsh_seconds".into(), secs);
+    let err = String::from_utf8_lossy(&run.stderr)
+        .lines()
+        .chain(String::from_utf8_lossy(&run.stdout).lines())
+        .filter(|l| l.starts_with("Error"))
+        .map(str::to_string)
+        .collect::<Vec<_>>();
+    let (f, s, n) = msh22_volumes(&text).unwrap_or((0.0, 0.0, 0));
+    let (f, s) = (f * unit_m.powi(3), s * unit_m.powi(3));
+    figures.insert("tetrahedra".into(), n as f64);
+    figures.insert("fluid_volume".into(), f);
+    figures.insert("solid_volume".into(), s);
+    let ef = (f - exact.0) / exact.0;
+    let es = (s - exact.1) / exact.1;
+    figures.insert("fluid_rel_error".into(), ef);
+    figures.insert("solid_rel_error".into(), es);
+    let passed =
+        run.status.success() && err.is_empty() && n > 0 && ef.abs() <= rel_tol && es.abs() <= rel_tol;
+    Ok(CheckOutcome {
+        name: "geo-mesh".into(),
+        file: file.to_path_buf(),
+        passed,
+        figures,
+        message: if passed {
+            format!("gmsh -3: {n} tetrahedra in {secs:.1} s; fluid {f:.6e} m³ (rel {ef:.1e}), solid {s:.6e} m³ (rel {es:.1e})")
+        } else {
+            format!(
+                "gmsh -3 (exit {:?}): {n} tetrahedra, fluid rel error {ef:.2e}, solid rel error {es:.2e} (limit {rel_tol}); {}",
+                run.status.code(),
+                err.join(" | ")
+            )
+        },
+    })
+}
+
+fn tempfile_dir(file: &Path) -> Result<std::path::PathBuf, PluginError> {
+    let base = std::env::temp_dir().join(format!(
+        "foamexport-geo-check-{}-{}",
+        std::process::id(),
+        file.file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    ));
+    std::fs::create_dir_all(&base).map_err(|e| PluginError::io(&base, e))?;
+    Ok(base)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn statements_skip_comments_and_keep_lines() {
+        let s = statements("// a; b\nx = 1;\nMerge \"a;b.step\";\n").unwrap();
+        assert_eq!(s.len(), 2);
+        assert_eq!(s[1].text, "Merge \"a;b.step\"");
+        assert_eq!(s[1].line, 3);
+    }
+
+    #[test]
+    fn unterminated_statement_is_an_error() {
+        assert!(statements("x = 1").is_err());
+    }
+
+    #[test]
+    fn tetrahedron_volume_from_msh() {
+        let m = "$Nodes\n4\n1 0 0 0\n2 1 0 0\n3 0 1 0\n4 0 0 1\n$EndNodes\n$Elements\n1\n1 4 2 2 7 1 2 3 4\n$EndElements\n";
+        let (f, s, n) = msh22_volumes(m).unwrap();
+        assert_eq!((f, n), (0.0, 1));
+        assert!((s - 1.0 / 6.0).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,246 @@
+//! # foamexport-geo
+//!
+//! A gmsh `.geo` script that meshes the periodic foam REV in one command,
+//! `gmsh PREFIX.geo -3`: physical volumes `fluid` and `solid`, physical surfaces `interface`,
+//! `xmin` … `zmax`, periodic side pairs, and mesh sizes (global `mesh-size`, curvature, and
+//! refinement balls where surfaces nearly touch).
+//!
+//! * **step mode** (default): the script merges `PREFIX.geo.step`, the exact B-rep from
+//!   `foamexport-step` (in mm), so gmsh computes no Boolean. STEP solids do not share faces, so
+//!   each interface face arrives twice; the solid's copy is made periodic (identity) with the
+//!   fluid's and `Coherence Mesh` merges their nodes: the fluid and solid meshes are conformal.
+//! * **occ mode**: the box and the sphere images that meet it as OpenCASCADE primitives joined
+//!   by `BooleanFragments` (never fuse-then-cut); fragments are classified fluid/solid by
+//!   bounding box. gmsh owns the geometry; slow for large N.
+//!
+//! **Current status.** Both modes mesh the small golden scene; step mode depends on
+//! OpenCASCADE keeping the two copies of a box side congruent on import, which fails on some
+//! faces of large REVs (gmsh then reports "Different number of points for periodic
+//! correspondence" and meshes that pair non-periodically): see `docs/geo.md`.
+//!
+//! **Units.** Scene in metres; the model inside gmsh is in mm; the mesh gmsh writes is in
+//! metres (`Mesh.ScalingFactor`), or mm with `units=mm`.
+
+pub mod check;
+pub mod options;
+pub mod refine;
+pub mod script;
+
+use foamexport_api::plugin::output_path;
+use foamexport_api::{
+    CheckOutcome, ExportOptions, Exporter, OutputSet, PendingFile, PluginError, Reader, Scene,
+};
+use foamexport_step::{Body, Mode, Shift, StepOptions, Units};
+use options::{GeoMode, GeoOptions, MeshUnit};
+use script::{geo_text, StepSource};
+use std::path::{Path, PathBuf};
+
+/// Suffix of the STEP file the step-mode script merges.
+pub const STEP_SUFFIX: &str = ".geo.step";
+
+/// Relative tolerance of `--check-mesh` on the meshed volumes.
+pub const MESH_REL_TOL: f64 = 0.01;
+
+/// The `.geo` exporter.
+pub struct GeoExporter;
+
+fn file_name(p: &Path) -> String {
+    p.file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+impl Exporter for GeoExporter {
+    fn name(&self) -> &'static str {
+        "geo"
+    }
+
+    fn suffixes(&self) -> &'static [&'static str] {
+        &[".geo"]
+    }
+
+    fn export(
+        &self,
+        scene: &Scene,
+        options: &ExportOptions,
+        prefix: &Path,
+        out: &mut OutputSet,
+    ) -> Result<Vec<CheckOutcome>, PluginError> {
+        scene
+            .validate()
+            .map_err(|e| PluginError::BadInput(format!("geo: {e}")))?;
+        if scene.spheres.is_empty() {
+            return Err(PluginError::BadInput(
+                "geo: the scene has no spheres: there is no foam to mesh".into(),
+            ));
+        }
+        let o = GeoOptions::from_extra(&options.extra, scene)?;
+        // Step mode moves the cell origin away from near-degeneracies like the STEP exporter
+        // (`shift-origin`); the script then describes the shifted, periodically equal cell.
+        let shifted;
+        let scene = match (o.mode, shift_of(&options.extra, scene)?) {
+            (GeoMode::Step, s) if s != [0.0; 3] => {
+                shifted = foamexport_brep::shifted_scene(scene, s);
+                &shifted
+            }
+            _ => scene,
+        };
+        let target = output_path(prefix, ".geo");
+        let mut outcomes = Vec::new();
+        let mut pending = Vec::new();
+        let source = match o.mode {
+            GeoMode::Occ => None,
+            GeoMode::Step => {
+                let step_path = output_path(prefix, STEP_SUFFIX);
+                let so = StepOptions {
+                    units: Units::Millimetre,
+                    body: Body::Both,
+                    mode: Mode::Brep,
+                    shift: Shift::None,
+                };
+                let (text, exp) = foamexport_step::step_text(scene, &so, &file_name(&step_path))?;
+                let names = text.matches("=MANIFOLD_SOLID_BREP('").count()
+                    + text.matches("=BREP_WITH_VOIDS('").count();
+                let fluid = text.matches("=MANIFOLD_SOLID_BREP('fluid").count()
+                    + text.matches("=BREP_WITH_VOIDS('fluid").count();
+                let p = PendingFile::write_with(&step_path, |w| w.write_all(text.as_bytes()))?;
+                let bytes = std::fs::read(p.temp_path()).map_err(|e| PluginError::io(&step_path, e))?;
+                let checks = foamexport_step::check_bytes(&step_path, &bytes, Some(&exp));
+                if let Some(bad) = checks.iter().find(|c| !c.passed) {
+                    return Err(PluginError::CheckFailed(format!(
+                        "geo: {}: {}: {}",
+                        bad.name,
+                        step_path.display(),
+                        bad.message
+                    )));
+                }
+                outcomes.extend(checks);
+                pending.push(p);
+                Some(StepSource {
+                    file: file_name(&step_path),
+                    fluid_solids: fluid,
+                    solid_solids: names - fluid,
+                })
+            }
+        };
+        let text = geo_text(scene, &o, source.as_ref());
+        let p = PendingFile::write_with(&target, |w| w.write_all(text.as_bytes()))?;
+        // The script check resolves merged files next to the script: check against the
+        // temporary names, then report the final names.
+        let check_dir = p.temp_path().parent().map(Path::to_path_buf).unwrap_or_default();
+        let staged = stage_for_check(&check_dir, &text, &pending)?;
+        let mut sc = check::script_check(&staged.script, &text);
+        sc.file = target.clone();
+        let mesh = if o.check_mesh && sc.passed {
+            let m =
+                foamexport_measure::measure(scene).map_err(|e| PluginError::BadInput(format!("geo: {e}")))?;
+            let unit = match o.unit {
+                MeshUnit::Metre => 1.0,
+                MeshUnit::Millimetre => 1e-3,
+            };
+            let mut r = check::mesh_check(
+                &staged.script,
+                (m.union_volume, m.box_volume - m.union_volume),
+                unit,
+                MESH_REL_TOL,
+            )?;
+            r.file = target.clone();
+            Some(r)
+        } else {
+            None
+        };
+        staged.remove();
+        if !sc.passed {
+            return Err(PluginError::CheckFailed(format!(
+                "geo-script: {}: {}",
+                target.display(),
+                sc.message
+            )));
+        }
+        outcomes.push(sc);
+        if let Some(m) = mesh {
+            if !m.passed {
+                return Err(PluginError::CheckFailed(format!(
+                    "geo-mesh: {}: {}",
+                    target.display(),
+                    m.message
+                )));
+            }
+            outcomes.push(m);
+        }
+        for q in pending {
+            out.push(q);
+        }
+        out.push(p);
+        Ok(outcomes)
+    }
+
+    fn check(&self, files: &[PathBuf], _options: &ExportOptions) -> Result<Vec<CheckOutcome>, PluginError> {
+        let mut all = Vec::new();
+        for f in files {
+            let text = std::fs::read_to_string(f).map_err(|e| PluginError::io(f, e))?;
+            let sc = check::script_check(f, &text);
+            let dir = f.parent().unwrap_or(Path::new("."));
+            for s in check::statements(&text).unwrap_or_default() {
+                if s.text.starts_with("Merge") {
+                    if let Some(name) = s.text.split('"').nth(1) {
+                        let p = dir.join(name);
+                        if let Ok(bytes) = std::fs::read(&p) {
+                            all.extend(foamexport_step::check_bytes(&p, &bytes, None));
+                        }
+                    }
+                }
+            }
+            all.push(sc);
+        }
+        Ok(all)
+    }
+}
+
+/// The script and the files it merges, copied under their final names into a private
+/// directory so the check (and gmsh) can resolve `Merge` before anything is committed.
+struct Staged {
+    dir: PathBuf,
+    script: PathBuf,
+}
+
+impl Staged {
+    fn remove(self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+fn stage_for_check(near: &Path, text: &str, merged: &[PendingFile]) -> Result<Staged, PluginError> {
+    let dir = near.join(format!(".foamexport-geo-check-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| PluginError::io(&dir, e))?;
+    for m in merged {
+        let name = file_name(m.target());
+        std::fs::copy(m.temp_path(), dir.join(&name)).map_err(|e| PluginError::io(dir.join(&name), e))?;
+    }
+    let script = dir.join("check.geo");
+    std::fs::write(&script, text).map_err(|e| PluginError::io(&script, e))?;
+    Ok(Staged { dir, script })
+}
+
+/// The origin shift for `shift-origin` (as the STEP exporter reads it), metres.
+fn shift_of(
+    extra: &std::collections::BTreeMap<String, String>,
+    scene: &Scene,
+) -> Result<[f64; 3], PluginError> {
+    let o = StepOptions::from_extra(extra)?;
+    Ok(match o.shift {
+        Shift::Auto => foamexport_brep::choose_origin_shift(scene, 1e-9 * scene.mean_radius()),
+        Shift::None => [0.0; 3],
+        Shift::Given(s) => s,
+    })
+}
+
+/// The exporters this crate provides: `geo`.
+pub fn exporters() -> Vec<Box<dyn Exporter>> {
+    vec![Box::new(GeoExporter)]
+}
+
+/// The readers this crate provides (none).
+pub fn readers() -> Vec<Box<dyn Reader>> {
+    Vec::new()
+}

@@ -1,0 +1,290 @@
+//! The `.geo` text: geometry (merged STEP or OCC primitives), physical groups, periodicity,
+//! mesh sizes.
+//!
+//! The model is built in millimetres (`Geometry.OCCTargetUnit = "MM"`: OpenCASCADE's
+//! tolerances assume mm; in metres gmsh dropped two solids of the SVPGen fixture on import),
+//! and `Mesh.ScalingFactor` writes the mesh in metres (or mm with `units=mm`).
+
+use crate::options::{GeoMode, GeoOptions, MeshUnit};
+use crate::refine::balls;
+use foamexport_api::Scene;
+use foamexport_step::primitives::images;
+use std::fmt::Write;
+
+/// Metres → model unit (mm).
+pub const MODEL_SCALE: f64 = 1e3;
+
+/// Physical group names, in the order of their tags 1, 2, 3, …
+pub const GROUPS: [&str; 9] = [
+    "fluid",
+    "solid",
+    "interface",
+    "xmin",
+    "xmax",
+    "ymin",
+    "ymax",
+    "zmin",
+    "zmax",
+];
+
+/// What the step-mode script needs to know about the merged STEP file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepSource {
+    /// File name, relative to the script.
+    pub file: String,
+    /// Number of fluid solids (written first) and of solid solids.
+    pub fluid_solids: usize,
+    /// Number of solid solids.
+    pub solid_solids: usize,
+}
+
+fn num(x: f64) -> String {
+    // Shortest round trip; gmsh parses C floats.
+    let s = format!("{x:e}");
+    s.replace("e0", "")
+}
+
+/// The script for `scene`: `source` is the STEP to merge (step mode) or `None` (occ mode).
+pub fn geo_text(scene: &Scene, o: &GeoOptions, source: Option<&StepSource>) -> String {
+    let b = &scene.periodic_box;
+    let s = MODEL_SCALE;
+    let lo: [f64; 3] = std::array::from_fn(|k| b.origin[k] * s);
+    let hi: [f64; 3] = std::array::from_fn(|k| (b.origin[k] + b.edges[k]) * s);
+    let e = 1e-6 * b.min_edge() * s;
+    let mut g = String::new();
+    let p = &scene.provenance;
+    let _ = writeln!(
+        g,
+        "// foamexport {}: periodic foam REV, {} spheres, box {} x {} x {} m ({} mode)",
+        env!("CARGO_PKG_VERSION"),
+        scene.spheres.len(),
+        num(b.edges[0]),
+        num(b.edges[1]),
+        num(b.edges[2]),
+        match o.mode {
+            GeoMode::Step => "step",
+            GeoMode::Occ => "occ",
+        }
+    );
+    if let Some(seed) = p.seed {
+        let _ = writeln!(g, "// source: {} {} seed {seed}", p.tool, p.tool_version);
+    }
+    let _ = writeln!(g, "// Mesh it with: gmsh THIS.geo -3 -o THIS.msh");
+    let _ = writeln!(
+        g,
+        "// Physical groups: volumes fluid (1), solid (2); surfaces interface (3), xmin (4), xmax (5), ymin (6), ymax (7), zmin (8), zmax (9)."
+    );
+    let _ = writeln!(
+        g,
+        "// The model is in mm; the mesh is written in {}.",
+        match o.unit {
+            MeshUnit::Metre => "metres",
+            MeshUnit::Millimetre => "millimetres",
+        }
+    );
+    g.push_str("SetFactory(\"OpenCASCADE\");\nGeometry.OCCTargetUnit = \"MM\";\n");
+    let _ = writeln!(g, "e = {};", num(e));
+    let _ = writeln!(
+        g,
+        "x0 = {}; y0 = {}; z0 = {}; x1 = {}; y1 = {}; z1 = {};",
+        num(lo[0]),
+        num(lo[1]),
+        num(lo[2]),
+        num(hi[0]),
+        num(hi[1]),
+        num(hi[2])
+    );
+    match (o.mode, source) {
+        (GeoMode::Step, Some(src)) => step_geometry(&mut g, src),
+        _ => occ_geometry(&mut g, scene),
+    }
+    sides(&mut g);
+    let step = o.mode == GeoMode::Step && source.is_some();
+    interface(&mut g, step);
+    periodicity(&mut g);
+    groups(&mut g);
+    sizes(&mut g, scene, o);
+    g
+}
+
+fn step_geometry(g: &mut String, src: &StepSource) {
+    let _ = writeln!(
+        g,
+        "// The exact B-rep; its solids are the fluid components, then the solid components.\nMerge \"{}\";",
+        src.file
+    );
+    let (nf, ns) = (src.fluid_solids, src.solid_solids);
+    let _ = writeln!(g, "fluid() = {{1:{nf}}};");
+    let _ = writeln!(g, "solid() = {{{}:{}}};", nf + 1, nf + ns);
+}
+
+fn occ_geometry(g: &mut String, scene: &Scene) {
+    let s = MODEL_SCALE;
+    let ims = images(scene);
+    g.push_str("// The box and every sphere image that meets it, fragmented (never fuse-then-cut).\n");
+    g.push_str("Box(1) = {x0, y0, z0, x1 - x0, y1 - y0, z1 - z0};\n");
+    let mut cx = Vec::new();
+    for (k, im) in ims.iter().enumerate() {
+        let _ = writeln!(
+            g,
+            "Sphere({}) = {{{}, {}, {}, {}}};",
+            k + 2,
+            num(im.centre[0] * s),
+            num(im.centre[1] * s),
+            num(im.centre[2] * s),
+            num(im.radius * s)
+        );
+        cx.push([
+            im.centre[0] * s,
+            im.centre[1] * s,
+            im.centre[2] * s,
+            im.radius * s,
+        ]);
+    }
+    let n = ims.len();
+    let _ = writeln!(
+        g,
+        "BooleanFragments{{ Volume{{1}}; Delete; }}{{ Volume{{2:{}}}; Delete; }}",
+        n + 1
+    );
+    let list = |i: usize| cx.iter().map(|c| num(c[i])).collect::<Vec<_>>().join(", ");
+    let _ = writeln!(
+        g,
+        "cx() = {{{}}};\ncy() = {{{}}};\ncz() = {{{}}};\ncr() = {{{}}};",
+        list(0),
+        list(1),
+        list(2),
+        list(3)
+    );
+    g.push_str(
+        "// A fragment is fluid when it lies in a sphere: its bounding box inside the sphere's\n\
+         // and its bounding-box centre inside the ball.\n\
+         // Fragments outside the box (bounding-box centre outside) are deleted.\n\
+         fluid() = {};\nsolid() = {};\noutside() = {};\nall() = Volume{:};\n\
+         For i In {0:#all()-1}\n\
+         \x20 bb() = BoundingBox Volume{all(i)};\n\
+         \x20 mx = (bb(0) + bb(3)) / 2; my = (bb(1) + bb(4)) / 2; mz = (bb(2) + bb(5)) / 2;\n\
+         \x20 isf = 0;\n\
+         \x20 If (mx < x0 || mx > x1 || my < y0 || my > y1 || mz < z0 || mz > z1)\n    isf = -1;\n  EndIf\n\
+         \x20 For k In {0:#cr()-1}\n\
+         \x20   If (isf == 0 && bb(0) > cx(k) - cr(k) - e && bb(3) < cx(k) + cr(k) + e && bb(1) > cy(k) - cr(k) - e && bb(4) < cy(k) + cr(k) + e && bb(2) > cz(k) - cr(k) - e && bb(5) < cz(k) + cr(k) + e && (mx - cx(k))^2 + (my - cy(k))^2 + (mz - cz(k))^2 < cr(k)^2)\n\
+         \x20     isf = 1;\n\
+         \x20   EndIf\n\
+         \x20 EndFor\n\
+         \x20 If (isf == 1)\n    fluid() += all(i);\n  ElseIf (isf == 0)\n    solid() += all(i);\n  Else\n    outside() += all(i);\n  EndIf\n\
+         EndFor\n\
+         If (#outside() > 0)\n  Recursive Delete{ Volume{outside()}; }\nEndIf\n",
+    );
+}
+
+fn sides(g: &mut String) {
+    g.push_str(
+        "// Box sides, by bounding box (as in gmsh's tutorial t18).\n\
+         xmin() = Surface In BoundingBox{x0 - e, y0 - e, z0 - e, x0 + e, y1 + e, z1 + e};\n\
+         xmax() = Surface In BoundingBox{x1 - e, y0 - e, z0 - e, x1 + e, y1 + e, z1 + e};\n\
+         ymin() = Surface In BoundingBox{x0 - e, y0 - e, z0 - e, x1 + e, y0 + e, z1 + e};\n\
+         ymax() = Surface In BoundingBox{x0 - e, y1 - e, z0 - e, x1 + e, y1 + e, z1 + e};\n\
+         zmin() = Surface In BoundingBox{x0 - e, y0 - e, z0 - e, x1 + e, y1 + e, z0 + e};\n\
+         zmax() = Surface In BoundingBox{x0 - e, y0 - e, z1 - e, x1 + e, y1 + e, z1 + e};\n\
+         sides() = {xmin(), xmax(), ymin(), ymax(), zmin(), zmax()};\n",
+    );
+}
+
+fn interface(g: &mut String, step: bool) {
+    g.push_str(
+        "ff() = Abs(Boundary{ Volume{fluid()}; });\nff() -= sides();\n\
+         sf() = Abs(Boundary{ Volume{solid()}; });\nsf() -= sides();\n",
+    );
+    if step {
+        g.push_str(
+            "// Each face of the interface is in the file twice (the fluid's and the solid's copy):\n\
+             // the physical group holds the fluid's copies.\n\
+             iface() = ff();\n",
+        );
+    } else {
+        g.push_str(
+            "// Interface: faces bounding both a fluid and a solid fragment.\n\
+             only() = ff();\nonly() -= sf();\niface() = ff();\niface() -= only();\n",
+        );
+    }
+}
+
+fn periodicity(g: &mut String) {
+    g.push_str(
+        "// Periodic side pairs: each max-side surface gets the mesh of its translate on the min side.\n\
+         For ax In {0:2}\n\
+         \x20 If (ax == 0)\n    smax() = xmax(); t() = {x1 - x0, 0, 0};\n\
+         \x20 ElseIf (ax == 1)\n    smax() = ymax(); t() = {0, y1 - y0, 0};\n\
+         \x20 Else\n    smax() = zmax(); t() = {0, 0, z1 - z0};\n  EndIf\n\
+         \x20 For i In {0:#smax()-1}\n\
+         \x20   bb() = BoundingBox Surface{smax(i)};\n\
+         \x20   cand() = Surface In BoundingBox{bb(0) - t(0) - e, bb(1) - t(1) - e, bb(2) - t(2) - e, bb(3) - t(0) + e, bb(4) - t(1) + e, bb(5) - t(2) + e};\n\
+         \x20   For j In {0:#cand()-1}\n\
+         \x20     bb2() = BoundingBox Surface{cand(j)};\n\
+         \x20     If (Fabs(bb2(0) + t(0) - bb(0)) < e && Fabs(bb2(1) + t(1) - bb(1)) < e && Fabs(bb2(2) + t(2) - bb(2)) < e && Fabs(bb2(3) + t(0) - bb(3)) < e && Fabs(bb2(4) + t(1) - bb(4)) < e && Fabs(bb2(5) + t(2) - bb(5)) < e)\n\
+         \x20       Periodic Surface{smax(i)} = {cand(j)} Translate{t(0), t(1), t(2)};\n\
+         \x20     EndIf\n\
+         \x20   EndFor\n\
+         \x20 EndFor\n\
+         EndFor\n",
+    );
+}
+
+fn groups(g: &mut String) {
+    g.push_str(
+        "Physical Volume(\"fluid\", 1) = {fluid()};\n\
+         Physical Volume(\"solid\", 2) = {solid()};\n\
+         Physical Surface(\"interface\", 3) = {iface()};\n\
+         Physical Surface(\"xmin\", 4) = {xmin()};\n\
+         Physical Surface(\"xmax\", 5) = {xmax()};\n\
+         Physical Surface(\"ymin\", 6) = {ymin()};\n\
+         Physical Surface(\"ymax\", 7) = {ymax()};\n\
+         Physical Surface(\"zmin\", 8) = {zmin()};\n\
+         Physical Surface(\"zmax\", 9) = {zmax()};\n",
+    );
+}
+
+fn sizes(g: &mut String, scene: &Scene, o: &GeoOptions) {
+    let s = MODEL_SCALE;
+    let h = o.mesh_size;
+    let _ = writeln!(
+        g,
+        "// Sizes: at most {} m, 16 elements per 2π of curvature, finer where surfaces nearly touch.",
+        num(h)
+    );
+    let _ = writeln!(g, "Mesh.MeshSizeMax = {};", num(h * s));
+    let _ = writeln!(
+        g,
+        "Mesh.MeshSizeMin = {};",
+        num(h * s * crate::refine::MIN_SIZE_FRACTION)
+    );
+    g.push_str("Mesh.MeshSizeFromCurvature = 16;\n");
+    let _ = writeln!(
+        g,
+        "Mesh.ScalingFactor = {};",
+        match o.unit {
+            MeshUnit::Metre => "1e-3",
+            MeshUnit::Millimetre => "1",
+        }
+    );
+    let bs = balls(scene, h);
+    if !bs.is_empty() {
+        for (k, b) in bs.iter().enumerate() {
+            let _ = writeln!(
+                g,
+                "Field[{}] = Ball; Field[{0}].XCenter = {}; Field[{0}].YCenter = {}; Field[{0}].ZCenter = {}; Field[{0}].Radius = {}; Field[{0}].Thickness = {}; Field[{0}].VIn = {}; Field[{0}].VOut = {};",
+                k + 1,
+                num(b.centre[0] * s),
+                num(b.centre[1] * s),
+                num(b.centre[2] * s),
+                num(0.5 * b.radius * s),
+                num(0.5 * b.radius * s),
+                num(b.size * s),
+                num(h * s)
+            );
+        }
+        let n = bs.len() + 1;
+        let _ = writeln!(g, "Field[{n}] = Min; Field[{n}].FieldsList = {{1:{}}};", n - 1);
+        let _ = writeln!(g, "Background Field = {n};");
+    }
+}

@@ -1,0 +1,103 @@
+//! Export tests that need no gmsh: the script passes its own structural check in both modes,
+//! reruns are byte-identical, bad options are bad input, and nothing is written on failure.
+
+use foamexport_api::{ExportOptions, Exporter, OutputSet, PluginError, Reader};
+use foamexport_geo::GeoExporter;
+use std::path::Path;
+
+fn small_scene() -> foamexport_api::Scene {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/text/small.txt");
+    foamexport_text::readers()
+        .into_iter()
+        .find(|r| r.accepts(&root, &std::fs::read(&root).unwrap()))
+        .unwrap()
+        .read(&root, &Default::default())
+        .unwrap()
+        .scene
+}
+
+fn export(mode: &str, dir: &Path) -> Result<Vec<std::path::PathBuf>, PluginError> {
+    let mut o = ExportOptions::default();
+    o.extra.insert("geo-mode".into(), mode.into());
+    let mut out = OutputSet::new();
+    GeoExporter.export(&small_scene(), &o, &dir.join("foam"), &mut out)?;
+    out.commit()
+}
+
+#[test]
+fn both_modes_pass_the_script_check_and_are_deterministic() {
+    for mode in ["step", "occ"] {
+        let a = tempfile::tempdir().unwrap();
+        let b = tempfile::tempdir().unwrap();
+        let fa = export(mode, a.path()).unwrap();
+        let fb = export(mode, b.path()).unwrap();
+        assert_eq!(fa.len(), if mode == "step" { 2 } else { 1 }, "{mode}: {fa:?}");
+        for (x, y) in fa.iter().zip(&fb) {
+            assert_eq!(
+                std::fs::read(x).unwrap(),
+                std::fs::read(y).unwrap(),
+                "{mode}: {x:?}"
+            );
+        }
+        let geo = fa.iter().find(|p| p.extension().unwrap() == "geo").unwrap();
+        let checks = GeoExporter
+            .check(std::slice::from_ref(geo), &ExportOptions::default())
+            .unwrap();
+        assert!(checks.iter().all(|c| c.passed), "{mode}: {checks:?}");
+        let text = std::fs::read_to_string(geo).unwrap();
+        for g in [
+            "fluid",
+            "solid",
+            "interface",
+            "xmin",
+            "xmax",
+            "ymin",
+            "ymax",
+            "zmin",
+            "zmax",
+        ] {
+            assert!(text.contains(&format!("\"{g}\"")), "{mode}: group {g}");
+        }
+        assert!(text.contains("Periodic Surface"), "{mode}");
+    }
+}
+
+#[test]
+fn the_check_rejects_a_script_whose_merged_file_is_missing() {
+    let d = tempfile::tempdir().unwrap();
+    let files = export("step", d.path()).unwrap();
+    let step = files
+        .iter()
+        .find(|p| p.to_string_lossy().ends_with(".geo.step"))
+        .unwrap();
+    std::fs::remove_file(step).unwrap();
+    let geo = files.iter().find(|p| p.extension().unwrap() == "geo").unwrap();
+    let checks = GeoExporter
+        .check(std::slice::from_ref(geo), &ExportOptions::default())
+        .unwrap();
+    let sc = checks.iter().find(|c| c.name == "geo-script").unwrap();
+    assert!(!sc.passed && sc.message.contains("does not exist"), "{sc:?}");
+}
+
+#[test]
+fn bad_options_are_bad_input_and_write_nothing() {
+    for (k, v) in [
+        ("geo-mode", "brep"),
+        ("mesh-size", "-1"),
+        ("check-mesh", "maybe"),
+        ("units", "km"),
+    ] {
+        let d = tempfile::tempdir().unwrap();
+        let mut o = ExportOptions::default();
+        o.extra.insert(k.into(), v.into());
+        let mut out = OutputSet::new();
+        let e = GeoExporter
+            .export(&small_scene(), &o, &d.path().join("foam"), &mut out)
+            .unwrap_err();
+        assert!(
+            matches!(e, PluginError::BadInput(ref m) if m.contains(k)),
+            "{k}: {e}"
+        );
+        assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 0, "{k}");
+    }
+}
