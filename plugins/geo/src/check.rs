@@ -92,20 +92,16 @@ fn range(s: &str) -> Option<(usize, usize)> {
     Some((x.trim().parse().ok()?, y.trim().parse().ok()?))
 }
 
-/// Names of the solids of a STEP file in file order (`fluid…` / `solid…`).
-fn step_solid_names(text: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    for l in text.lines() {
-        for key in ["=MANIFOLD_SOLID_BREP('", "=BREP_WITH_VOIDS('"] {
-            if let Some(i) = l.find(key) {
-                let r = &l[i + key.len()..];
-                if let Some(j) = r.find('\'') {
-                    out.push(r[..j].to_string());
-                }
-            }
-        }
+/// The comma-separated items between the first `{` and the following `}` of a statement.
+fn list_of(s: &str) -> Vec<&str> {
+    match (s.find('{'), s.find('}')) {
+        (Some(a), Some(b)) if a < b => s[a + 1..b]
+            .split(',')
+            .map(str::trim)
+            .filter(|x| !x.is_empty())
+            .collect(),
+        _ => Vec::new(),
     }
-    out
 }
 
 /// The structural check of script `file` (text `text`).
@@ -163,26 +159,59 @@ pub fn script_check(file: &Path, text: &str) -> CheckOutcome {
         .iter()
         .find(|s| s.text.starts_with("solid() = {") && s.text.contains(':'));
     if let Some(step) = merged.iter().find(|p| p.extension().is_some_and(|e| e == "step")) {
-        // Step mode: the volume ranges must be the file's solids, fluid first.
-        let names = std::fs::read_to_string(step)
-            .map(|t| step_solid_names(&t))
-            .unwrap_or_default();
-        let nf = names.iter().take_while(|n| n.starts_with("fluid")).count();
-        let ns = names.len() - nf;
-        figures.insert("fluid_volumes".into(), nf as f64);
-        figures.insert("solid_volumes".into(), ns as f64);
-        match (fluid.and_then(|s| range(&s.text)), solid.and_then(|s| range(&s.text))) {
-            (Some(f), Some(sd)) if f == (1, nf) && sd == (nf + 1, nf + ns) && nf > 0 && ns > 0 => {}
-            (f, sd) => problems.push(format!(
-                "volume ranges fluid {f:?} / solid {sd:?} do not match the {nf} fluid and {ns} solid solids of {}",
-                step.display()
-            )),
+        // Step mode: surface loops of the merged model's faces, volumes of defined loops, and
+        // the fluid and solid ranges covering exactly those volumes.
+        let faces = std::fs::read_to_string(step)
+            .map(|t| t.matches("=ADVANCED_FACE(").count())
+            .unwrap_or(0);
+        figures.insert("faces".into(), faces as f64);
+        if !text.contains(&format!("If (#surfaces() != {faces})")) {
+            problems.push(format!("no guard on the {faces} surfaces of {}", step.display()));
         }
-        if names.iter().skip(nf).any(|n| !n.starts_with("solid")) {
-            problems.push(format!(
-                "{}: fluid and solid solids are interleaved",
-                step.display()
-            ));
+        let mut loops = 0usize;
+        let mut volumes = 0usize;
+        for s in &sts {
+            let t = s.text.trim_start_matches("EndIf").trim();
+            if let Some(rest) = t.strip_prefix("Surface Loop(") {
+                loops += 1;
+                let tag: Option<usize> = rest.split(')').next().and_then(|x| x.parse().ok());
+                if tag != Some(loops) {
+                    problems.push(format!(
+                        "line {}: surface loops are not numbered 1, 2, … in order",
+                        s.line
+                    ));
+                }
+                let ids: Vec<Option<usize>> = list_of(t).into_iter().map(|x| x.parse().ok()).collect();
+                if ids.is_empty() || ids.iter().any(|x| !x.is_some_and(|x| (1..=faces).contains(&x))) {
+                    problems.push(format!(
+                        "line {}: a surface loop names a surface that is not one of the {faces} faces",
+                        s.line
+                    ));
+                }
+            } else if let Some(rest) = t.strip_prefix("Volume(") {
+                volumes += 1;
+                let tag: Option<usize> = rest.split(')').next().and_then(|x| x.parse().ok());
+                let ids: Vec<Option<usize>> = list_of(t).into_iter().map(|x| x.parse().ok()).collect();
+                if tag != Some(volumes)
+                    || ids.is_empty()
+                    || ids.iter().any(|x| !x.is_some_and(|x| (1..=loops).contains(&x)))
+                {
+                    problems.push(format!(
+                        "line {}: volume {volumes} is not made of defined surface loops",
+                        s.line
+                    ));
+                }
+            }
+        }
+        figures.insert("volumes".into(), volumes as f64);
+        match (
+            fluid.and_then(|s| range(&s.text)),
+            solid.and_then(|s| range(&s.text)),
+        ) {
+            (Some((1, nf)), Some((a, b))) if nf >= 1 && a == nf + 1 && b == volumes && b > nf => {}
+            (f, sd) => problems.push(format!(
+                "volume ranges fluid {f:?} / solid {sd:?} do not cover the {volumes} volumes"
+            )),
         }
     } else {
         // Occ mode: spheres 2..=n+1 defined and fragmented with the box.

@@ -6,17 +6,17 @@
 //! refinement balls where surfaces nearly touch).
 //!
 //! * **step mode** (default): the script merges `PREFIX.geo.step`, the exact B-rep from
-//!   `foamexport-step` (in mm), so gmsh computes no Boolean. STEP solids do not share faces, so
-//!   each interface face arrives twice; the solid's copy is made periodic (identity) with the
-//!   fluid's and `Coherence Mesh` merges their nodes: the fluid and solid meshes are conformal.
+//!   `foamexport-step` (in mm) as one surface model (every face once, edges shared), and builds
+//!   the volumes from those faces: gmsh computes no Boolean and the fluid and solid share their
+//!   interface (conformal mesh); side pairs from the B-rep's periodic maps.
 //! * **occ mode**: the box and the sphere images that meet it as OpenCASCADE primitives joined
 //!   by `BooleanFragments` (never fuse-then-cut); fragments are classified fluid/solid by
 //!   bounding box. gmsh owns the geometry; slow for large N.
 //!
-//! **Current status.** Both modes mesh the small golden scene; step mode depends on
-//! OpenCASCADE keeping the two copies of a box side congruent on import, which fails on some
-//! faces of large REVs (gmsh then reports "Different number of points for periodic
-//! correspondence" and meshes that pair non-periodically): see `docs/geo.md`.
+//! **Current status.** Step mode meshes the golden small scene in 3D, periodic and conformal,
+//! with volumes within 0.5 %; on the SVPGen fixture and the N = 100 REV gmsh's 2D stage breaks
+//! the periodic copy of some curves and the 3D mesh stops; occ mode does not mesh periodically
+//! yet. See `docs/geo.md`.
 //!
 //! **Units.** Scene in metres; the model inside gmsh is in mm; the mesh gmsh writes is in
 //! metres (`Mesh.ScalingFactor`), or mm with `units=mm`.
@@ -98,14 +98,10 @@ impl Exporter for GeoExporter {
                     mode: Mode::Brep,
                     shift: Shift::None,
                 };
-                let (text, exp) = foamexport_step::step_text(scene, &so, &file_name(&step_path))?;
-                let names = text.matches("=MANIFOLD_SOLID_BREP('").count()
-                    + text.matches("=BREP_WITH_VOIDS('").count();
-                let fluid = text.matches("=MANIFOLD_SOLID_BREP('fluid").count()
-                    + text.matches("=BREP_WITH_VOIDS('fluid").count();
-                let p = PendingFile::write_with(&step_path, |w| w.write_all(text.as_bytes()))?;
-                let bytes = std::fs::read(p.temp_path()).map_err(|e| PluginError::io(&step_path, e))?;
-                let checks = foamexport_step::check_bytes(&step_path, &bytes, Some(&exp));
+                // The geometry of the surface model is written by the STEP writer's code; its
+                // solid form is checked here (structure, exact volumes) before the model is used.
+                let (solid_text, exp) = foamexport_step::step_text(scene, &so, &file_name(&step_path))?;
+                let checks = foamexport_step::check_bytes(&step_path, solid_text.as_bytes(), Some(&exp));
                 if let Some(bad) = checks.iter().find(|c| !c.passed) {
                     return Err(PluginError::CheckFailed(format!(
                         "geo: {}: {}: {}",
@@ -115,11 +111,12 @@ impl Exporter for GeoExporter {
                     )));
                 }
                 outcomes.extend(checks);
+                let (text, faces) = foamexport_step::faceset_text(scene, &so, &file_name(&step_path))?;
+                let p = PendingFile::write_with(&step_path, |w| w.write_all(text.as_bytes()))?;
                 pending.push(p);
                 Some(StepSource {
                     file: file_name(&step_path),
-                    fluid_solids: fluid,
-                    solid_solids: names - fluid,
+                    faces,
                 })
             }
         };
@@ -186,7 +183,19 @@ impl Exporter for GeoExporter {
                     if let Some(name) = s.text.split('"').nth(1) {
                         let p = dir.join(name);
                         if let Ok(bytes) = std::fs::read(&p) {
-                            all.extend(foamexport_step::check_bytes(&p, &bytes, None));
+                            // The merged file is a surface model (no solids): it must parse;
+                            // the script check compares its faces with the script.
+                            let parsed = foamexport_step::parser::parse(&bytes);
+                            all.push(CheckOutcome {
+                                name: "geo-step-parse".into(),
+                                file: p.clone(),
+                                passed: parsed.is_ok(),
+                                figures: Default::default(),
+                                message: match parsed {
+                                    Ok(m) => format!("Part 21 file with {} entities", m.order.len()),
+                                    Err(e) => format!("not a valid Part 21 file: {e}"),
+                                },
+                            });
                         }
                     }
                 }

@@ -27,15 +27,14 @@ pub const GROUPS: [&str; 9] = [
     "zmax",
 ];
 
-/// What the step-mode script needs to know about the merged STEP file.
+/// What the step-mode script needs to know about the merged STEP surface model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepSource {
     /// File name, relative to the script.
     pub file: String,
-    /// Number of fluid solids (written first) and of solid solids.
-    pub fluid_solids: usize,
-    /// Number of solid solids.
-    pub solid_solids: usize,
+    /// Its faces, numbered as gmsh numbers the surfaces it imports, and every component's
+    /// shells.
+    pub faces: foamexport_step::writer::FaceSet,
 }
 
 fn num(x: f64) -> String {
@@ -99,21 +98,46 @@ pub fn geo_text(scene: &Scene, o: &GeoOptions, source: Option<&StepSource>) -> S
         _ => occ_geometry(&mut g, scene),
     }
     sides(&mut g);
-    let step = o.mode == GeoMode::Step && source.is_some();
-    interface(&mut g, step);
-    periodicity(&mut g);
+    interface(&mut g);
+    match source {
+        Some(src) if o.mode == GeoMode::Step => exact_periodicity(&mut g, src, scene),
+        _ => periodicity(&mut g),
+    }
     groups(&mut g);
     sizes(&mut g, scene, o);
     g
 }
 
 fn step_geometry(g: &mut String, src: &StepSource) {
+    let fs = &src.faces;
     let _ = writeln!(
         g,
-        "// The exact B-rep; its solids are the fluid components, then the solid components.\nMerge \"{}\";",
-        src.file
+        "// The exact B-rep as one surface model: every face once, surfaces 1 … {n} in file order.\n\
+         Merge \"{f}\";\n\
+         surfaces() = Surface{{:}};\n\
+         If (#surfaces() != {n})\n\
+         \x20 Error(\"foamexport: OpenCASCADE made %g surfaces of the {n} faces of {f}: the volumes below would be wrong\", #surfaces());\n\
+         EndIf\n\
+         // Volumes from the shared faces, as they are (no sewing, no orientation fix), so the\n\
+         // fluid and the solid share their interface.\n\
+         Geometry.OCCAutoFix = 0;",
+        n = fs.faces,
+        f = src.file
     );
-    let (nf, ns) = (src.fluid_solids, src.solid_solids);
+    let mut loop_tag = 0;
+    let mut volume_tag = 0;
+    for comp in fs.fluid.iter().chain(&fs.solid) {
+        let mut loops = Vec::new();
+        for shell in comp {
+            loop_tag += 1;
+            let list = shell.iter().map(|t| t.to_string()).collect::<Vec<_>>().join(", ");
+            let _ = writeln!(g, "Surface Loop({loop_tag}) = {{{list}}};");
+            loops.push(loop_tag.to_string());
+        }
+        volume_tag += 1;
+        let _ = writeln!(g, "Volume({volume_tag}) = {{{}}};", loops.join(", "));
+    }
+    let (nf, ns) = (fs.fluid.len(), fs.solid.len());
     let _ = writeln!(g, "fluid() = {{1:{nf}}};");
     let _ = writeln!(g, "solid() = {{{}:{}}};", nf + 1, nf + ns);
 }
@@ -190,21 +214,28 @@ fn sides(g: &mut String) {
     );
 }
 
-fn interface(g: &mut String, step: bool) {
+fn interface(g: &mut String) {
     g.push_str(
-        "ff() = Abs(Boundary{ Volume{fluid()}; });\nff() -= sides();\n\
-         sf() = Abs(Boundary{ Volume{solid()}; });\nsf() -= sides();\n",
+        "// Interface: the faces bounding both a fluid and a solid volume.\n\
+         ff() = Abs(Boundary{ Volume{fluid()}; });\nff() -= sides();\n\
+         sf() = Abs(Boundary{ Volume{solid()}; });\nsf() -= sides();\n\
+         only() = ff();\nonly() -= sf();\niface() = ff();\niface() -= only();\n",
     );
-    if step {
-        g.push_str(
-            "// Each face of the interface is in the file twice (the fluid's and the solid's copy):\n\
-             // the physical group holds the fluid's copies.\n\
-             iface() = ff();\n",
-        );
-    } else {
-        g.push_str(
-            "// Interface: faces bounding both a fluid and a solid fragment.\n\
-             only() = ff();\nonly() -= sf();\niface() = ff();\niface() -= only();\n",
+}
+
+/// Step mode: the side pairs are known exactly from the B-rep's periodic maps (matching by
+/// bounding box is ambiguous when a side holds several solid faces spanning it edge to edge).
+fn exact_periodicity(g: &mut String, src: &StepSource, scene: &Scene) {
+    g.push_str(
+        "// Periodic side pairs from the B-rep: each max-side surface gets the mesh of its translate.\n",
+    );
+    for &(axis, lo, hi) in &src.faces.periodic {
+        let mut t = ["0".to_string(), "0".to_string(), "0".to_string()];
+        t[axis] = num(scene.periodic_box.edges[axis] * MODEL_SCALE);
+        let _ = writeln!(
+            g,
+            "Periodic Surface{{{hi}}} = {{{lo}}} Translate{{{}, {}, {}}};",
+            t[0], t[1], t[2]
         );
     }
 }

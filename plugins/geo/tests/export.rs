@@ -1,7 +1,7 @@
 //! Export tests that need no gmsh: the script passes its own structural check in both modes,
 //! reruns are byte-identical, bad options are bad input, and nothing is written on failure.
 
-use foamexport_api::{ExportOptions, Exporter, OutputSet, PluginError, Reader};
+use foamexport_api::{ExportOptions, Exporter, OutputSet, PluginError};
 use foamexport_geo::GeoExporter;
 use std::path::Path;
 

@@ -2,7 +2,7 @@
 //! module the tests fail when `CI=true` and print a skip line otherwise (`scripts/setup.sh`
 //! installs them).
 
-use foamexport_api::{ExportOptions, Exporter, OutputSet, Reader, Scene};
+use foamexport_api::{ExportOptions, Exporter, OutputSet, Scene};
 use foamexport_geo::GeoExporter;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -41,8 +41,15 @@ fn have_gmsh() -> bool {
 
 /// Export `scene` in `mode` into `dir`; returns the script path.
 fn export(scene: &Scene, mode: &str, dir: &Path) -> PathBuf {
+    export_with(scene, mode, None, dir)
+}
+
+fn export_with(scene: &Scene, mode: &str, mesh_size: Option<f64>, dir: &Path) -> PathBuf {
     let mut o = ExportOptions::default();
     o.extra.insert("geo-mode".into(), mode.into());
+    if let Some(h) = mesh_size {
+        o.extra.insert("mesh-size".into(), format!("{h:e}"));
+    }
     let mut out = OutputSet::new();
     GeoExporter
         .export(scene, &o, &dir.join("foam"), &mut out)
@@ -97,35 +104,45 @@ fn gmsh_builds_the_geometry_and_groups() {
     }
 }
 
-/// KNOWN FAILURE (ignored; issue 7): the 3D periodic mesh. In step mode the STEP solids share
-/// no faces, so every interface face and side curve exists twice and gmsh matches the curves of
-/// a periodic pair to the wrong copy ("curve … has 14 vertices, whereas correspondant … has
-/// 15"); in occ mode gmsh's fragments give side pairs it cannot mesh periodically. See
-/// docs/geo.md. Run with `--ignored`.
-#[test]
-#[ignore]
-fn gmsh_meshes_periodically_with_exact_volumes() {
+/// gmsh meshes the script of `rel` in 3D: every volume gets tetrahedra, the meshed fluid and
+/// solid volumes are the exact ones within 1 %, and the nodes of every periodic side pair match
+/// after translation (in step mode the fluid and solid share their interface faces, so the mesh
+/// is conformal by construction).
+fn meshes_periodically(rel: &str, mode: &str, mesh_size: Option<f64>) {
     if !have_gmsh() {
         return;
     }
-    for (rel, mode) in [
-        ("svpgen/0_sphin.txt", "step"),
-        ("step/rev100.txt", "step"),
-        ("step/rev100.txt", "occ"),
-    ] {
-        let scene = read(&fixture(rel));
-        let m = foamexport_measure::measure(&scene).unwrap();
-        let d = tempfile::tempdir().unwrap();
-        let geo = export(&scene, mode, d.path());
-        let v = check(
-            &geo,
-            &[
-                "--fluid".into(),
-                format!("{:e}", m.union_volume),
-                "--solid".into(),
-                format!("{:e}", m.box_volume - m.union_volume),
-            ],
-        );
-        assert_eq!(v["ok"], true, "{rel} {mode}: {v}");
-    }
+    let scene = read(&fixture(rel));
+    let m = foamexport_measure::measure(&scene).unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let geo = export_with(&scene, mode, mesh_size, d.path());
+    let v = check(
+        &geo,
+        &[
+            "--fluid".into(),
+            format!("{:e}", m.union_volume),
+            "--solid".into(),
+            format!("{:e}", m.box_volume - m.union_volume),
+        ],
+    );
+    assert_eq!(v["ok"], true, "{rel} {mode}: {v}");
+}
+
+/// The golden small scene (a sphere 1e-7 m from a side, one at a corner, a closed pore).
+#[test]
+fn gmsh_meshes_the_small_scene_periodically_with_exact_volumes() {
+    meshes_periodically("text/small.txt", "step", Some(2e-5));
+}
+
+/// KNOWN FAILURE (ignored; issue 7): on the SVPGen fixture and the N = 100 REV gmsh's 2D stage
+/// changes the 1D meshes of some periodic curves after copying them ("Periodic meshing of
+/// surface 104 with surface 82: curve 623 has 7 vertices, whereas correspondant 532 has 5";
+/// both had 7 after the 1D stage), and in occ mode gmsh's own fragments give side pairs it
+/// cannot mesh periodically. See docs/geo.md. Run with `--ignored`.
+#[test]
+#[ignore]
+fn gmsh_meshes_real_revs_periodically_with_exact_volumes() {
+    meshes_periodically("svpgen/0_sphin.txt", "step", None);
+    meshes_periodically("step/rev100.txt", "step", None);
+    meshes_periodically("step/rev100.txt", "occ", None);
 }

@@ -260,6 +260,38 @@ pub fn step_text(scene: &Scene, o: &StepOptions, file_name: &str) -> Result<(Str
     }
 }
 
+/// A STEP surface model of the exact B-rep for gmsh ([`writer::FaceSet`]): every face once,
+/// edges shared, in the unit of `o` (B-rep mode, both bodies; `o.shift` applied like
+/// [`step_text`]). Returns the text and the face numbers of every component. The geometry is
+/// written by the same code as [`step_text`]'s, whose check covers it.
+pub fn faceset_text(
+    scene: &Scene,
+    o: &StepOptions,
+    file_name: &str,
+) -> Result<(String, writer::FaceSet), PluginError> {
+    let header = writer::HeaderInfo {
+        file_name: file_name.to_string(),
+        description: vec![
+            "foamexport periodic foam REV: exact B-rep faces as one surface model (for gmsh)".into(),
+            description(scene, o)[1].clone(),
+        ],
+    };
+    let b = Brep::build(scene, &BrepOptions::default())
+        .map_err(|e| PluginError::BadInput(format!("step: cannot build the exact B-rep: {e}")))?;
+    let mut d = entities::Data::new(o.units.scale());
+    let (model, set) =
+        writer::write_faceset(&b, &mut d).map_err(|e| PluginError::CheckFailed(format!("step: {e}")))?;
+    let text = writer::finish_as(
+        d,
+        "MANIFOLD_SURFACE_SHAPE_REPRESENTATION",
+        &[model],
+        o.units,
+        scene.periodic_box.min_edge(),
+        &header,
+    );
+    Ok((text, set))
+}
+
 fn rel(a: f64, b: f64) -> f64 {
     if b == 0.0 {
         a.abs()

@@ -42,7 +42,27 @@ pub const SCHEMA: &str = "AUTOMOTIVE_DESIGN { 1 0 10303 214 1 1 1 1 }";
 /// unit: `1.E-10` m or `1.E-7` mm for a 1 mm cell), written exactly. Far above our rounding
 /// (1e-15 relative), far below any feature a reader would mesh; for a 1 mm cell it is OCC's
 /// default confusion tolerance (1e-7 mm).
-pub fn finish(mut d: Data, solids: &[usize], units: Units, min_edge: f64, header: &HeaderInfo) -> String {
+pub fn finish(d: Data, solids: &[usize], units: Units, min_edge: f64, header: &HeaderInfo) -> String {
+    finish_as(
+        d,
+        "ADVANCED_BREP_SHAPE_REPRESENTATION",
+        solids,
+        units,
+        min_edge,
+        header,
+    )
+}
+
+/// [`finish`] with another shape representation type for the items (e.g.
+/// `MANIFOLD_SURFACE_SHAPE_REPRESENTATION` for a surface model).
+pub fn finish_as(
+    mut d: Data,
+    representation: &str,
+    solids: &[usize],
+    units: Units,
+    min_edge: f64,
+    header: &HeaderInfo,
+) -> String {
     let app = d.add("APPLICATION_CONTEXT('core data for automotive mechanical design processes')");
     d.add(&format!(
         "APPLICATION_PROTOCOL_DEFINITION('international standard','automotive_design',2000,#{app})"
@@ -79,9 +99,7 @@ pub fn finish(mut d: Data, solids: &[usize], units: Units, min_edge: f64, header
     for s in solids {
         let _ = write!(items, ",#{s}");
     }
-    let rep = d.add(&format!(
-        "ADVANCED_BREP_SHAPE_REPRESENTATION('foam',({items}),#{ctx})"
-    ));
+    let rep = d.add(&format!("{representation}('foam',({items}),#{ctx})"));
     d.add(&format!("SHAPE_DEFINITION_REPRESENTATION(#{pds},#{rep})"));
 
     let mut out = String::with_capacity(d.text().len() + 1024);
@@ -127,7 +145,26 @@ struct BrepWriter<'a> {
     splits: Vec<Vec<f64>>,
 }
 
-impl BrepWriter<'_> {
+impl<'a> BrepWriter<'a> {
+    fn new(b: &'a Brep, d: &'a mut Data) -> Self {
+        let frames = sphere_frames(b);
+        let splits = seam_splits(b, &frames);
+        BrepWriter {
+            b,
+            d,
+            frames,
+            splits,
+            ids: Ids {
+                vertex: vec![NONE; b.vertices.len()],
+                edge: vec![Vec::new(); b.edges.len()],
+                oriented: vec![[Vec::new(), Vec::new()]; b.edges.len()],
+                loops: vec![Vec::new(); b.faces.len()],
+                surface: vec![NONE; b.faces.len()],
+                face: vec![[NONE; 2]; b.faces.len()],
+            },
+        }
+    }
+
     fn vertex(&mut self, v: usize) -> usize {
         if self.ids.vertex[v] == NONE {
             let p = self.d.point(&v3(self.b.vertices[v].position));
@@ -295,35 +332,21 @@ impl BrepWriter<'_> {
 
     /// One solid per component of `region`; returns their ids.
     fn region(&mut self, region: &Region, name: &str) -> Result<Vec<usize>, String> {
-        let volumes: Vec<f64> = region
-            .shells
-            .iter()
-            .map(|s| {
-                let r = Region {
-                    faces: s.faces.iter().map(|&i| region.faces[i]).collect(),
-                    shells: Vec::new(),
-                };
-                region_volume(self.b, &r)
-            })
-            .collect();
-        let outer: Vec<usize> = (0..volumes.len()).filter(|&k| volumes[k] > 0.0).collect();
-        let voids: Vec<usize> = (0..volumes.len()).filter(|&k| volumes[k] <= 0.0).collect();
-        let nested =
-            assign_voids(self.b, region, &outer, &voids, &volumes).map_err(|e| format!("{name}: {e}"))?;
-        let mut ids = Vec::with_capacity(outer.len());
-        for (i, &o) in outer.iter().enumerate() {
-            let label = if outer.len() == 1 {
+        let comps = components(self.b, region, name)?;
+        let mut ids = Vec::with_capacity(comps.len());
+        for (i, (o, voids)) in comps.iter().enumerate() {
+            let label = if comps.len() == 1 {
                 name.to_string()
             } else {
                 format!("{name}.{}", i + 1)
             };
-            let cs = self.shell(region, o, false);
-            let id = if nested[i].is_empty() {
+            let cs = self.shell(region, *o, false);
+            let id = if voids.is_empty() {
                 self.d
                     .add(&format!("MANIFOLD_SOLID_BREP({},#{cs})", string(&label)))
             } else {
                 let mut list = String::new();
-                for (j, &v) in nested[i].iter().enumerate() {
+                for (j, &v) in voids.iter().enumerate() {
                     let vs = self.shell(region, v, true);
                     let ocs = self.d.add(&format!("ORIENTED_CLOSED_SHELL('',*,#{vs},.F.)"));
                     let _ = write!(list, "{}#{ocs}", if j == 0 { "" } else { "," });
@@ -337,24 +360,87 @@ impl BrepWriter<'_> {
     }
 }
 
+/// The components of `region`: `(outer shell, void shells)` as indices into `region.shells`,
+/// in the order the solids are written.
+fn components(b: &Brep, region: &Region, name: &str) -> Result<Vec<(usize, Vec<usize>)>, String> {
+    let volumes: Vec<f64> = region
+        .shells
+        .iter()
+        .map(|s| {
+            let r = Region {
+                faces: s.faces.iter().map(|&i| region.faces[i]).collect(),
+                shells: Vec::new(),
+            };
+            region_volume(b, &r)
+        })
+        .collect();
+    let outer: Vec<usize> = (0..volumes.len()).filter(|&k| volumes[k] > 0.0).collect();
+    let voids: Vec<usize> = (0..volumes.len()).filter(|&k| volumes[k] <= 0.0).collect();
+    let nested = assign_voids(b, region, &outer, &voids, &volumes).map_err(|e| format!("{name}: {e}"))?;
+    Ok(outer.into_iter().zip(nested).collect())
+}
+
+/// The B-rep as a surface model for gmsh: every face once (as stored) in an `OPEN_SHELL` of its
+/// own, all in one `SHELL_BASED_SURFACE_MODEL`, edges and vertices shared.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct FaceSet {
+    /// Number of faces; a reader that keeps them numbers them 1, 2, … in file order.
+    pub faces: usize,
+    /// Per fluid component (solid order of the B-rep file): its shells (outer first, then voids)
+    /// as 1-based face numbers.
+    pub fluid: Vec<Vec<Vec<usize>>>,
+    /// The same for the solid components.
+    pub solid: Vec<Vec<Vec<usize>>>,
+    /// `(axis, face on the min side, its translate on the max side)`, 1-based face numbers,
+    /// from the B-rep's periodic maps.
+    pub periodic: Vec<(usize, usize, usize)>,
+}
+
+/// Write `b` as a [`FaceSet`]; returns the `SHELL_BASED_SURFACE_MODEL` id and the face numbers
+/// of every component's shells.
+///
+/// Why: STEP solids share no faces, so a reader gives each interface face twice (once per
+/// region) and each side curve twice; gmsh then matches periodic curves to the wrong copy and
+/// the fluid and solid meshes are not conformal. With one face set, gmsh builds each volume
+/// from the shared faces (`Surface Loop`, `Volume`) and meshes one conformal, periodic model.
+pub fn write_faceset(b: &Brep, d: &mut Data) -> Result<(usize, FaceSet), String> {
+    let mut w = BrepWriter::new(b, d);
+    let mut list = String::new();
+    for f in 0..b.faces.len() {
+        let id = w.face(f, true);
+        let sh = w.d.add(&format!("OPEN_SHELL('',(#{id}))"));
+        let _ = write!(list, "{}#{sh}", if f == 0 { "" } else { "," });
+    }
+    let model = w.d.add(&format!("SHELL_BASED_SURFACE_MODEL('faces',({list}))"));
+    let numbers = |region: &Region, name: &str| -> Result<Vec<Vec<Vec<usize>>>, String> {
+        let shell = |k: usize| -> Vec<usize> {
+            region.shells[k]
+                .faces
+                .iter()
+                .map(|&fi| region.faces[fi].0 + 1)
+                .collect()
+        };
+        Ok(components(b, region, name)?
+            .into_iter()
+            .map(|(o, voids)| std::iter::once(o).chain(voids).map(shell).collect())
+            .collect())
+    };
+    let set = FaceSet {
+        faces: b.faces.len(),
+        fluid: numbers(&b.fluid, "fluid")?,
+        solid: numbers(&b.solid, "solid")?,
+        periodic: b
+            .periodic
+            .iter()
+            .flat_map(|m| m.faces.iter().map(move |&(lo, hi)| (m.axis, lo + 1, hi + 1)))
+            .collect(),
+    };
+    Ok((model, set))
+}
+
 /// Write the bodies of `b` selected by `body`; returns the solid ids.
 pub fn write_brep(b: &Brep, body: Body, d: &mut Data) -> Result<Vec<usize>, String> {
-    let frames = sphere_frames(b);
-    let splits = seam_splits(b, &frames);
-    let mut w = BrepWriter {
-        b,
-        d,
-        frames,
-        splits,
-        ids: Ids {
-            vertex: vec![NONE; b.vertices.len()],
-            edge: vec![Vec::new(); b.edges.len()],
-            oriented: vec![[Vec::new(), Vec::new()]; b.edges.len()],
-            loops: vec![Vec::new(); b.faces.len()],
-            surface: vec![NONE; b.faces.len()],
-            face: vec![[NONE; 2]; b.faces.len()],
-        },
-    };
+    let mut w = BrepWriter::new(b, d);
     let mut solids = Vec::new();
     if body != Body::Solid {
         solids.extend(w.region(&b.fluid, "fluid")?);
@@ -396,11 +482,8 @@ type SphereFaces = Vec<(V3, f64, Vec<Vec<HalfEdge>>)>;
 /// Axis: towards the centre of a window (contact circle), whose cap is buried in the neighbour,
 /// the first (faces, then loop order) whose antipodal pole is off every face too, else the first
 /// with one pole off (OCC then closes the face at the other pole with a degenerated edge); a
-/// sphere without windows keeps z. Reference direction: [`perpendicular`] to the axis.
-/// Measured alternatives on the N = 100 REV: a seam turned as far as possible from every
-/// circle gave OCC volumes off by 1.0e-6 of the box, one crossing the loops the fewest times
-/// 1.5e-6 (and fewer faces split by OCC's reader: 4 spheres instead of 6), this one 3.9e-8.
-/// Deterministic.
+/// sphere without windows keeps z. Reference direction:
+/// [`seam_direction`]. Deterministic.
 fn sphere_frame(b: &Brep, faces: &[usize]) -> (V3, V3) {
     let data: SphereFaces = faces
         .iter()
@@ -423,7 +506,7 @@ fn sphere_frame(b: &Brep, faces: &[usize]) -> (V3, V3) {
             let u = if d.norm() > 1e-9 * r { d.normalize() } else { a.n };
             let (north, south) = (on_a_face(&u), on_a_face(&-u));
             if !north && !south {
-                return (u, perpendicular(&u));
+                return (u, seam_direction(&data, &u));
             }
             if one_pole_off.is_none() && (!north || !south) {
                 one_pole_off = Some(if north { -u } else { u });
@@ -431,7 +514,7 @@ fn sphere_frame(b: &Brep, faces: &[usize]) -> (V3, V3) {
         }
     }
     let u = one_pole_off.unwrap_or_else(V3::z);
-    (u, perpendicular(&u))
+    (u, seam_direction(&data, &u))
 }
 
 /// Whether arc `a` lies on a side of the box (its circle is a sphere's section by the side).
@@ -442,6 +525,50 @@ fn on_box_side(b: &Brep, a: &Arc) -> bool {
         a.n[k].abs() > 1.0 - 1e-12
             && ((a.q[k] - bx.origin[k]).abs() < tol || (a.q[k] - bx.origin[k] - bx.edges[k]).abs() < tol)
     })
+}
+
+/// Candidate seam longitudes tried by [`seam_direction`].
+const SEAM_CANDIDATES: usize = 64;
+
+/// Reference direction for polar axis `axis` of a sphere with faces `data`: the first of
+/// [`SEAM_CANDIDATES`] longitudes, starting at [`perpendicular`], whose seam crosses no loop
+/// more than twice (else the one with the fewest crossings of its worst loop).
+///
+/// Why: inside a face the seam is cut into pieces by the loops it crosses; a loop crossed three
+/// times leaves a piece with both ends on that loop, which cuts the face in two, and OCC's
+/// reader then splits the face (seen on the N = 100 REV). Why the first and not the "best":
+/// seams turned as far as possible from every circle, or crossing the loops the fewest times
+/// overall, gave OCC volumes off by 1.0e-6 and 1.5e-6 of that REV's box; the plain
+/// perpendicular 3.9e-8.
+fn seam_direction(data: &SphereFaces, axis: &V3) -> V3 {
+    let x0 = perpendicular(axis);
+    let y0 = axis.cross(&x0);
+    let mut best = (usize::MAX, x0);
+    for k in 0..SEAM_CANDIDATES {
+        let t = std::f64::consts::TAU * k as f64 / SEAM_CANDIDATES as f64;
+        let x = x0 * t.cos() + y0 * t.sin();
+        let worst = data
+            .iter()
+            .flat_map(|(c, _, loops)| loops.iter().map(move |lp| (c, lp)))
+            .map(|(c, lp)| {
+                lp.iter()
+                    .filter_map(|h| {
+                        h.arc
+                            .as_ref()
+                            .map(|a| seam_crossings(a, &h.p0, c, (axis, &x)).len())
+                    })
+                    .sum::<usize>()
+            })
+            .max()
+            .unwrap_or(0);
+        if worst <= 2 {
+            return x;
+        }
+        if worst < best.0 {
+            best = (worst, x);
+        }
+    }
+    best.1
 }
 
 /// Smallest angle (radians along the arc) between a split and an arc end or another split.

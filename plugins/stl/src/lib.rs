@@ -17,7 +17,9 @@
 //!   box side (isolated closed pores; the solid is then solid there too).
 //! * `extra["stl-engine"]` = `exact` (default); `manifold` is not implemented in this build.
 //!
-//! Every export is checked from the written bytes before it is committed (see [`check`]).
+//! Every export is checked before it is committed (see [`check`]): on the in-memory mesh,
+//! built exactly as a reader decodes the written files, and the written bytes are verified
+//! to decode to it bit for bit.
 
 pub mod assemble;
 mod cdt;
@@ -354,13 +356,47 @@ fn check_written(
     fluid: (&Path, &Path),
     solid: (&Path, &Path),
 ) -> Result<Vec<CheckOutcome>, PluginError> {
-    let rd = |x: &Path, t: &Path| {
-        check::read_stl(t)
+    let timing = std::env::var_os("STL_TIMING").is_some();
+    let clock = std::time::Instant::now();
+    let lap = |what: &str| {
+        if timing {
+            eprintln!("stl timing: {what}: {:.3} s", clock.elapsed().as_secs_f64());
+        }
+    };
+    // The meshes the files decode to, from memory (see `check::memory`).
+    let coords = check::memory::file_coords(&p.tess.nodes, s.units.factor(), s.binary);
+    let (class, class_pos) = check::memory::merge_nodes(&coords);
+    drop(coords);
+    let (mf, ms) = rayon::join(
+        || check::memory::region_stl(&class, &class_pos, &p.fluid, s.binary),
+        || check::memory::region_stl(&class, &class_pos, &p.solid, s.binary),
+    );
+    lap("in-memory meshes");
+    // The written bytes must decode to exactly these meshes.
+    let verify = |x: &Path, t: &Path, m: &check::StlMesh| {
+        std::fs::read(t)
+            .map_err(|e| e.to_string())
+            .and_then(|b| check::memory::verify_bytes(&b, m))
             .map_err(|e| PluginError::CheckFailed(format!("{}: does not read back: {e}", x.display())))
     };
-    let (mf, ms) = rayon::join(|| rd(fluid.0, fluid.1), || rd(solid.0, solid.1));
-    let (mf, ms) = (mf?, ms?);
-    let (ff, fs) = rayon::join(|| check::figures(&mf, true), || check::figures(&ms, true));
+    let (vf, vs) = rayon::join(|| verify(fluid.0, fluid.1, &mf), || verify(solid.0, solid.1, &ms));
+    vf?;
+    vs?;
+    lap("bytes verified");
+    let (mut ff, mut fs) = rayon::join(|| check::figures(&mf, false), || check::figures(&ms, false));
+    lap("topology");
+    let regions = [&p.brep.fluid.faces[..], &p.brep.solid.faces[..]];
+    let [xf, xs] = check::memory::union_crossings(&p.tess, regions, &p.dropped_faces, &class, &class_pos)
+        .unwrap_or_else(|| {
+            let (a, b) = rayon::join(
+                || check::self_intersections(&mf),
+                || check::self_intersections(&ms),
+            );
+            [a, b]
+        });
+    ff.self_intersections = xf;
+    fs.self_intersections = xs;
+    lap("self-intersections");
     let b = p.brep.periodic_box;
     let k = s.units.factor();
     let mut lo = [0.0; 3];
@@ -377,6 +413,7 @@ fn check_written(
         check::periodic_outcome(solid.0, &ms, lo, hi),
     ];
     out.extend(check::pair_outcomes((fluid.0, &mf, &ff), (solid.0, &ms, &fs)));
+    lap("periodic, interface");
     // Exact volumes: the mesh is inscribed, every point within `tol` of the exact surface,
     // so |V_mesh − V_exact| ≤ tol · A_interface (5 % margin for the area of the mesh vs the
     // exact one), plus the B-rep's tangency-policy bound, plus f32 rounding for binary.

@@ -279,3 +279,67 @@ fn bad_input_is_a_clear_error_and_writes_nothing() {
     let c = ex.check(&[f, s], &ExportOptions::default()).unwrap();
     assert!(c.iter().any(|o| o.name == "stl-manifold" && !o.passed));
 }
+
+#[test]
+fn in_memory_mesh_is_the_decoded_file() {
+    use foamexport_stl::check::{memory, parse_stl, self_intersections};
+    let sc = small_scene();
+    let cases: [&[(&str, &str)]; 3] = [
+        &[],
+        &[("stl-binary", "true"), ("units", "mm")],
+        &[("units", "um")],
+    ];
+    for extra in cases {
+        let o = opts(Some(5e-6), extra);
+        let s = foamexport_stl::settings(&sc, &o).unwrap();
+        let p = foamexport_stl::mesh_pair(&sc, &s).unwrap();
+        let coords = memory::file_coords(&p.tess.nodes, s.units.factor(), s.binary);
+        let (class, pos) = memory::merge_nodes(&coords);
+        let mut per_file = Vec::new();
+        for region in [&p.fluid, &p.solid] {
+            let m = memory::region_stl(&class, &pos, region, s.binary);
+            let mut bytes = Vec::new();
+            if s.binary {
+                foamexport_stl::write::write_binary(&mut bytes, &p.tess.nodes, region, s.units.factor())
+                    .unwrap();
+            } else {
+                foamexport_stl::write::write_ascii(&mut bytes, &p.tess.nodes, region, s.units.factor())
+                    .unwrap();
+            }
+            let r = parse_stl(&bytes).unwrap();
+            assert_eq!(r.binary, m.binary);
+            assert_eq!(r.patch_names, m.patch_names);
+            assert_eq!(r.patch, m.patch);
+            assert_eq!(r.tris, m.tris);
+            let bits = |v: &[[f64; 3]]| -> Vec<[u64; 3]> { v.iter().map(|p| p.map(f64::to_bits)).collect() };
+            assert_eq!(bits(&r.verts), bits(&m.verts));
+            memory::verify_bytes(&bytes, &m).unwrap();
+            // One changed coordinate is caught.
+            let mut bad = bytes.clone();
+            if s.binary {
+                bad[84 + 50 * (m.tris.len() - 1) + 40] ^= 1;
+            } else {
+                let at = bad.windows(7).rposition(|w| w == b"vertex ").unwrap() + 7;
+                let d = bad[at..]
+                    .iter()
+                    .position(|c| c.is_ascii_digit() && *c != b'0')
+                    .unwrap()
+                    + at;
+                bad[d] = if bad[d] == b'9' { b'8' } else { bad[d] + 1 };
+            }
+            assert!(memory::verify_bytes(&bad, &m).is_err());
+            // Another layout that decodes to the same mesh goes through the reader and passes.
+            if !s.binary {
+                let text = String::from_utf8(bytes.clone()).unwrap();
+                let other = text.replacen("outer loop\n", "outer  loop\n", 1);
+                memory::verify_bytes(other.as_bytes(), &m).unwrap();
+                let other = text.replacen("vertex ", "vertex  ", 1);
+                memory::verify_bytes(other.as_bytes(), &m).unwrap();
+            }
+            per_file.push(self_intersections(&m));
+        }
+        let regions = [&p.brep.fluid.faces[..], &p.brep.solid.faces[..]];
+        let both = memory::union_crossings(&p.tess, regions, &p.dropped_faces, &class, &pos).unwrap();
+        assert_eq!(both.to_vec(), per_file);
+    }
+}

@@ -1,0 +1,235 @@
+//! Self-intersection (part of `stl-manifold`): no edge of one triangle properly crossing
+//! another (uniform grid + Shewchuk's exact `orient3d`; pairs that share an edge are not
+//! tested, pairs that share one vertex only with the edges away from it).
+//!
+//! [`crossings`] counts for up to two triangle sets at once (the fluid and the solid file
+//! share their interface triangles): a pair counts for a set when both triangles belong to
+//! it, and each pair with overlapping bounding boxes is tested once, in the first grid cell
+//! both boxes share. The counts do not depend on the grid.
+
+use super::{bbox, StlMesh};
+use crate::geom::P;
+use rayon::prelude::*;
+
+fn o3(a: P, b: P, c: P, d: P) -> f64 {
+    let k = |p: P| robust::Coord3D {
+        x: p[0],
+        y: p[1],
+        z: p[2],
+    };
+    robust::orient3d(k(a), k(b), k(c), k(d))
+}
+
+/// Whether segment pq properly crosses the interior of triangle abc (exact predicates).
+#[cfg(test)]
+fn seg_crosses(p: P, q: P, a: P, b: P, c: P) -> bool {
+    let s1 = o3(a, b, c, p);
+    let s2 = o3(a, b, c, q);
+    if !(s1 > 0.0 && s2 < 0.0 || s1 < 0.0 && s2 > 0.0) {
+        return false;
+    }
+    let t1 = o3(p, q, a, b);
+    let t2 = o3(p, q, b, c);
+    let t3 = o3(p, q, c, a);
+    t1 > 0.0 && t2 > 0.0 && t3 > 0.0 || t1 < 0.0 && t2 < 0.0 && t3 < 0.0
+}
+
+/// Count triangle pairs of `m` where an edge of one properly crosses the other.
+pub fn self_intersections(m: &StlMesh) -> usize {
+    crossings(&m.verts, &m.tris, None)[0]
+}
+
+/// Crossing pairs of `tris` (ids into `verts`; equal ids = equal points) per set: `sets[t]`
+/// has bit 0 / bit 1 when triangle `t` is in set 0 / 1 (`None`: all in set 0).
+pub fn crossings(verts: &[P], tris: &[[u32; 3]], sets: Option<&[u8]>) -> [usize; 2] {
+    let n = tris.len();
+    if n == 0 {
+        return [0, 0];
+    }
+    let set = |t: usize| sets.map_or(1, |s| s[t]);
+    let (lo, hi) = bbox(verts);
+    let mut mean = 0.0;
+    let tb: Vec<(P, P)> = tris
+        .iter()
+        .map(|t| {
+            let v = [verts[t[0] as usize], verts[t[1] as usize], verts[t[2] as usize]];
+            let b = bbox(&v);
+            mean += (b.1[0] - b.0[0]).max(b.1[1] - b.0[1]).max(b.1[2] - b.0[2]);
+            b
+        })
+        .collect();
+    let ext = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+    let cell = (2.0 * mean / n as f64).max(ext / 512.0).max(f64::MIN_POSITIVE);
+    let dims: Vec<i64> = (0..3)
+        .map(|k| (((hi[k] - lo[k]) / cell).floor() as i64 + 1).max(1))
+        .collect();
+    let ci = |x: f64, k: usize| (((x - lo[k]) / cell).floor() as i64).clamp(0, dims[k] - 1);
+    // First cell of each box (`ci` is monotone, so the first cell two boxes share is the
+    // component-wise max of their first cells).
+    let c0: Vec<[i64; 3]> = tb
+        .iter()
+        .map(|b| [ci(b.0[0], 0), ci(b.0[1], 1), ci(b.0[2], 2)])
+        .collect();
+    let mut entries: Vec<(u64, u32)> = Vec::with_capacity(4 * n);
+    for (ti, b) in tb.iter().enumerate() {
+        for x in c0[ti][0]..=ci(b.1[0], 0) {
+            for y in c0[ti][1]..=ci(b.1[1], 1) {
+                for z in c0[ti][2]..=ci(b.1[2], 2) {
+                    let key = ((x * dims[1] + y) * dims[2] + z) as u64;
+                    entries.push((key, ti as u32));
+                }
+            }
+        }
+    }
+    entries.par_sort_unstable();
+    let mut groups = Vec::new();
+    let mut i = 0;
+    while i < entries.len() {
+        let mut j = i;
+        while j < entries.len() && entries[j].0 == entries[i].0 {
+            j += 1;
+        }
+        if j - i > 1 {
+            groups.push((i, j));
+        }
+        i = j;
+    }
+    groups
+        .par_iter()
+        .map(|&(i, j)| {
+            let key = entries[i].0 as i64;
+            let mut count = [0usize; 2];
+            for a in i..j {
+                for b in a + 1..j {
+                    let (ta, tb2) = (entries[a].1 as usize, entries[b].1 as usize);
+                    let both = set(ta) & set(tb2);
+                    if both == 0 {
+                        continue;
+                    }
+                    let (ba, bb) = (&tb[ta], &tb[tb2]);
+                    if (0..3).any(|k| ba.1[k] < bb.0[k] || bb.1[k] < ba.0[k]) {
+                        continue;
+                    }
+                    // Test the pair only in the first cell both boxes share.
+                    let first = {
+                        let (ca, cb) = (&c0[ta], &c0[tb2]);
+                        let x = ca[0].max(cb[0]);
+                        let y = ca[1].max(cb[1]);
+                        let z = ca[2].max(cb[2]);
+                        (x * dims[1] + y) * dims[2] + z
+                    };
+                    if first != key {
+                        continue;
+                    }
+                    if tri_pair_crosses(verts, tris, ta, tb2) {
+                        count[0] += usize::from(both & 1);
+                        count[1] += usize::from(both >> 1 & 1);
+                    }
+                }
+            }
+            count
+        })
+        .reduce(|| [0, 0], |x, y| [x[0] + y[0], x[1] + y[1]])
+}
+
+fn tri_pair_crosses(verts: &[P], tris: &[[u32; 3]], a: usize, b: usize) -> bool {
+    let (ta, tb) = (tris[a], tris[b]);
+    let shared = ta.iter().filter(|v| tb.contains(v)).count();
+    if shared >= 2 {
+        return false;
+    }
+    let pa = |t: [u32; 3], k: usize| verts[t[k % 3] as usize];
+    // Same tests as `seg_crosses` on every edge of `t` (edges at a shared vertex skipped),
+    // with the orientation of each vertex of `t` against `u`'s plane computed once.
+    let test = |t: [u32; 3], u: [u32; 3]| {
+        let (u0, u1, u2) = (pa(u, 0), pa(u, 1), pa(u, 2));
+        let mut s = [0.0f64; 3];
+        for k in 0..3 {
+            if !(shared == 1 && u.contains(&t[k])) {
+                s[k] = o3(u0, u1, u2, pa(t, k));
+            }
+        }
+        (0..3).any(|k| {
+            let (e0, e1) = (t[k], t[(k + 1) % 3]);
+            if shared == 1 && (u.contains(&e0) || u.contains(&e1)) {
+                return false;
+            }
+            let (s1, s2) = (s[k], s[(k + 1) % 3]);
+            if !(s1 > 0.0 && s2 < 0.0 || s1 < 0.0 && s2 > 0.0) {
+                return false;
+            }
+            let (p, q) = (pa(t, k), pa(t, k + 1));
+            let t1 = o3(p, q, u0, u1);
+            let t2 = o3(p, q, u1, u2);
+            let t3 = o3(p, q, u2, u0);
+            t1 > 0.0 && t2 > 0.0 && t3 > 0.0 || t1 < 0.0 && t2 < 0.0 && t3 < 0.0
+        })
+    };
+    test(ta, tb) || test(tb, ta)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The original pair test: `seg_crosses` on every edge, both ways.
+    fn reference(m: &StlMesh, a: usize, b: usize) -> bool {
+        let (ta, tb) = (m.tris[a], m.tris[b]);
+        let shared = ta.iter().filter(|v| tb.contains(v)).count();
+        if shared >= 2 {
+            return false;
+        }
+        let pa = |t: [u32; 3], k: usize| m.verts[t[k % 3] as usize];
+        let test = |t: [u32; 3], u: [u32; 3]| {
+            (0..3).any(|k| {
+                let (e0, e1) = (t[k], t[(k + 1) % 3]);
+                if shared == 1 && (u.contains(&e0) || u.contains(&e1)) {
+                    return false;
+                }
+                seg_crosses(pa(t, k), pa(t, k + 1), pa(u, 0), pa(u, 1), pa(u, 2))
+            })
+        };
+        test(ta, tb) || test(tb, ta)
+    }
+
+    #[test]
+    fn pair_test_matches_reference() {
+        let mut state: u64 = 12345;
+        let mut rnd = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            // Coarse grid values: many exact coplanarities and touchings.
+            (state % 5) as f64 * 0.25
+        };
+        let verts: Vec<P> = (0..40).map(|_| [rnd(), rnd(), rnd()]).collect();
+        let tris: Vec<[u32; 3]> = (0..300u32)
+            .map(|k| [k % 40, (k * 7 + 3) % 40, (k * 13 + 11) % 40])
+            .collect();
+        let m = StlMesh {
+            verts,
+            tris,
+            ..Default::default()
+        };
+        let mut hits = 0;
+        for a in 0..m.tris.len() {
+            for b in a + 1..m.tris.len() {
+                let r = reference(&m, a, b);
+                assert_eq!(tri_pair_crosses(&m.verts, &m.tris, a, b), r, "{a} {b}");
+                hits += r as usize;
+            }
+        }
+        assert!(hits > 0);
+        // Two sets at once count what each set counts alone.
+        let sets: Vec<u8> = (0..m.tris.len()).map(|t| [1u8, 2, 3][t % 3]).collect();
+        let both = crossings(&m.verts, &m.tris, Some(&sets));
+        for (k, bit) in [(0, 1u8), (1, 2u8)] {
+            let only: Vec<[u32; 3]> = (0..m.tris.len())
+                .filter(|&t| sets[t] & bit != 0)
+                .map(|t| m.tris[t])
+                .collect();
+            assert_eq!(both[k], crossings(&m.verts, &only, None)[0]);
+            assert!(both[k] > 0);
+        }
+    }
+}

@@ -1,0 +1,276 @@
+//! `stl-manifold` (per file): every edge in exactly two triangles with opposite directions,
+//! every vertex fan a single disk (no bow-tie vertices), no degenerate (repeated vertex or
+//! |cross| ≤ 1e-14·l²) or duplicate triangles, no self-intersection (see
+//! [`super::intersect`]), volume > 0. Figures: triangles, vertices, shells, Euler
+//! characteristic, genus, minimum angle, volume, area.
+//!
+//! Vertex ids are dense, so the sorts by vertex are bucket sorts (linear) followed by a sort
+//! of each small bucket: the sorted vectors are exactly those of a global sort.
+
+use super::{bbox, outcome, StlMesh};
+use crate::geom::{cross, dot, min_angle, norm, sub};
+use foamexport_api::CheckOutcome;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Figures of one closed surface.
+#[derive(Debug, Clone, Default)]
+pub struct Figures {
+    /// Counts.
+    pub triangles: usize,
+    /// Distinct vertices.
+    pub vertices: usize,
+    /// Undirected edges.
+    pub edges: usize,
+    /// Edges not used exactly twice.
+    pub bad_edges: usize,
+    /// Edges used twice in the same direction.
+    pub misoriented_edges: usize,
+    /// Vertices whose fan is not one disk.
+    pub bowtie_vertices: usize,
+    /// Degenerate triangles.
+    pub degenerate: usize,
+    /// Duplicate triangles.
+    pub duplicates: usize,
+    /// Proper edge–triangle crossings.
+    pub self_intersections: usize,
+    /// Connected components.
+    pub shells: usize,
+    /// V − E + F.
+    pub euler: i64,
+    /// Total genus Σ (2 − χᵢ)/2.
+    pub genus: i64,
+    /// Smallest angle, degrees.
+    pub min_angle_deg: f64,
+    /// Enclosed volume (file units³), divergence theorem.
+    pub volume: f64,
+    /// Area (file units²).
+    pub area: f64,
+}
+
+fn find(p: &mut [u32], mut x: u32) -> u32 {
+    while p[x as usize] != x {
+        p[x as usize] = p[p[x as usize] as usize];
+        x = p[x as usize];
+    }
+    x
+}
+
+/// `items` sorted: bucketed by `key` (< `nkeys`), then each bucket sorted. Equal to a global
+/// `sort_unstable` when the order is by `key` first. Returns the items and the bucket starts.
+fn bucket_sort<T: Ord + Copy + Default>(
+    items: impl Iterator<Item = T> + Clone,
+    key: impl Fn(&T) -> u32,
+    nkeys: usize,
+) -> (Vec<T>, Vec<u32>) {
+    let mut start = vec![0u32; nkeys + 1];
+    let mut n = 0usize;
+    for x in items.clone() {
+        start[key(&x) as usize + 1] += 1;
+        n += 1;
+    }
+    for k in 0..nkeys {
+        start[k + 1] += start[k];
+    }
+    let mut fill: Vec<u32> = start[..nkeys].to_vec();
+    let mut out = vec![T::default(); n];
+    for x in items {
+        let k = key(&x) as usize;
+        out[fill[k] as usize] = x;
+        fill[k] += 1;
+    }
+    for k in 0..nkeys {
+        let g = &mut out[start[k] as usize..start[k + 1] as usize];
+        if g.len() > 1 {
+            g.sort_unstable();
+        }
+    }
+    (out, start)
+}
+
+/// Topology and geometry figures of `m` (with the self-intersection count when asked).
+pub fn figures(m: &StlMesh, self_intersection: bool) -> Figures {
+    let mut f = Figures {
+        triangles: m.tris.len(),
+        vertices: m.verts.len(),
+        min_angle_deg: 180.0,
+        ..Default::default()
+    };
+    let nv = m.verts.len();
+    let pos = |i: u32| m.verts[i as usize];
+    // Reference point for volumes: the bounding-box centre (better conditioning).
+    let (lo, hi) = bbox(&m.verts);
+    let o = [
+        (lo[0] + hi[0]) / 2.0,
+        (lo[1] + hi[1]) / 2.0,
+        (lo[2] + hi[2]) / 2.0,
+    ];
+    let mut vol = 0.0;
+    for t in &m.tris {
+        let (a, b, c) = (pos(t[0]), pos(t[1]), pos(t[2]));
+        let (ra, rb, rc) = (sub(a, o), sub(b, o), sub(c, o));
+        vol += dot(ra, cross(rb, rc)) / 6.0;
+        let n = cross(sub(b, a), sub(c, a));
+        let l = norm(sub(a, b)).max(norm(sub(b, c))).max(norm(sub(c, a)));
+        f.area += norm(n) / 2.0;
+        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || norm(n) <= 1e-14 * l * l {
+            f.degenerate += 1;
+        } else {
+            f.min_angle_deg = f.min_angle_deg.min(min_angle(&[a, b, c]).to_degrees());
+        }
+    }
+    f.volume = vol;
+    // Duplicates.
+    let canon = m.tris.iter().map(|t| {
+        let mut s = *t;
+        s.sort_unstable();
+        s
+    });
+    let (canon, _) = bucket_sort(canon, |s| s[0], nv);
+    f.duplicates = canon.windows(2).filter(|w| w[0] == w[1]).count();
+    drop(canon);
+    // Edges: (lo, hi, forward, triangle).
+    let half = m.tris.iter().enumerate().flat_map(|(ti, t)| {
+        (0..3).map(move |k| {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            (a.min(b), a.max(b), a < b, ti as u32)
+        })
+    });
+    let (he, _) = bucket_sort(half, |h| h.0, nv);
+    let mut parent: Vec<u32> = (0..m.tris.len() as u32).collect();
+    let mut i = 0;
+    while i < he.len() {
+        let mut j = i;
+        while j < he.len() && he[j].0 == he[i].0 && he[j].1 == he[i].1 {
+            j += 1;
+        }
+        f.edges += 1;
+        if j - i != 2 {
+            f.bad_edges += 1;
+        } else if he[i].2 == he[i + 1].2 {
+            f.misoriented_edges += 1;
+        }
+        for k in i + 1..j {
+            let (x, y) = (find(&mut parent, he[i].3), find(&mut parent, he[k].3));
+            if x != y {
+                parent[x as usize] = y;
+            }
+        }
+        i = j;
+    }
+    drop(he);
+    // Fans: per vertex, link p → q for each corner (v, p, q); one cycle = one disk. The
+    // triangle rides along (last key) for the vertex counts of the shells.
+    let corners = m
+        .tris
+        .iter()
+        .enumerate()
+        .flat_map(|(ti, t)| (0..3).map(move |k| (t[k], t[(k + 1) % 3], t[(k + 2) % 3], ti as u32)));
+    let (corners, start) = bucket_sort(corners, |c| c.0, nv);
+    // Shells: per component (root) its vertices and triangles; every triangle has three
+    // half-edges, so a component's half-edge count is 3 × its triangles.
+    let root: Vec<u32> = (0..m.tris.len() as u32).map(|t| find(&mut parent, t)).collect();
+    let mut comp_v = vec![0usize; m.tris.len()];
+    let mut comp_f = vec![0usize; m.tris.len()];
+    for &r in &root {
+        comp_f[r as usize] += 1;
+    }
+    let mut roots: Vec<u32> = Vec::new();
+    for v in 0..nv {
+        let g = &corners[start[v] as usize..start[v + 1] as usize];
+        if g.is_empty() {
+            continue;
+        }
+        let mut seen = 1;
+        let mut cur = g[0].2;
+        let mut ok = true;
+        while cur != g[0].1 {
+            match g.iter().find(|c| c.1 == cur) {
+                Some(c) => {
+                    cur = c.2;
+                    seen += 1;
+                    if seen > g.len() {
+                        ok = false;
+                        break;
+                    }
+                }
+                None => {
+                    ok = false;
+                    break;
+                }
+            }
+        }
+        if !ok || seen != g.len() {
+            f.bowtie_vertices += 1;
+        }
+        roots.clear();
+        roots.extend(g.iter().map(|c| root[c.3 as usize]));
+        roots.sort_unstable();
+        roots.dedup();
+        for &r in &roots {
+            comp_v[r as usize] += 1;
+        }
+    }
+    for (nvc, &nf) in comp_v.iter().zip(&comp_f) {
+        if nf == 0 {
+            continue;
+        }
+        f.shells += 1;
+        let chi = *nvc as i64 - (3 * nf / 2) as i64 + nf as i64;
+        f.euler += chi;
+        f.genus += (2 - chi) / 2;
+    }
+    if self_intersection {
+        f.self_intersections = super::intersect::self_intersections(m);
+    }
+    f
+}
+
+/// `stl-manifold` outcome for one file.
+pub fn manifold_outcome(file: &Path, f: &Figures) -> CheckOutcome {
+    let passed = f.triangles > 0
+        && f.bad_edges == 0
+        && f.misoriented_edges == 0
+        && f.bowtie_vertices == 0
+        && f.degenerate == 0
+        && f.duplicates == 0
+        && f.self_intersections == 0
+        && f.volume > 0.0;
+    let mut fig = BTreeMap::new();
+    for (k, v) in [
+        ("triangles", f.triangles as f64),
+        ("vertices", f.vertices as f64),
+        ("edges", f.edges as f64),
+        ("bad_edges", f.bad_edges as f64),
+        ("misoriented_edges", f.misoriented_edges as f64),
+        ("bowtie_vertices", f.bowtie_vertices as f64),
+        ("degenerate", f.degenerate as f64),
+        ("duplicates", f.duplicates as f64),
+        ("self_intersections", f.self_intersections as f64),
+        ("shells", f.shells as f64),
+        ("euler", f.euler as f64),
+        ("genus", f.genus as f64),
+        ("min_angle_deg", f.min_angle_deg),
+        ("volume", f.volume),
+        ("area", f.area),
+    ] {
+        fig.insert(k.to_string(), v);
+    }
+    let message = format!(
+        "{} triangles, {} vertices, {} shells, genus {}, min angle {:.3}°: {}",
+        f.triangles,
+        f.vertices,
+        f.shells,
+        f.genus,
+        f.min_angle_deg,
+        if passed {
+            "closed, oriented 2-manifold".to_string()
+        } else {
+            format!(
+                "NOT a closed oriented manifold: {} edges not used twice, {} misoriented, {} bow-tie vertices, {} degenerate, {} duplicate triangles, {} self-intersections, volume {:e}",
+                f.bad_edges, f.misoriented_edges, f.bowtie_vertices, f.degenerate, f.duplicates, f.self_intersections, f.volume
+            )
+        }
+    );
+    outcome("stl-manifold", file, passed, fig, message)
+}
