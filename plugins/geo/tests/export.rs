@@ -101,3 +101,28 @@ fn bad_options_are_bad_input_and_write_nothing() {
         assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 0, "{k}");
     }
 }
+
+/// Golden scripts of the small scene in both modes (`fixtures/geo/small_{step,occ}.geo`,
+/// refreshed only with `UPDATE_GOLDEN=1`). The step mode's merged surface model is not kept as
+/// a golden file: its geometry is the STEP writer's, whose golden file covers it.
+#[test]
+fn golden_small_scripts() {
+    for mode in ["step", "occ"] {
+        let d = tempfile::tempdir().unwrap();
+        let files = export(mode, d.path()).unwrap();
+        let geo = files.iter().find(|p| p.extension().unwrap() == "geo").unwrap();
+        let got = std::fs::read(geo).unwrap();
+        let golden =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../fixtures/geo/small_{mode}.geo"));
+        if std::env::var("UPDATE_GOLDEN").as_deref() == Ok("1") {
+            std::fs::create_dir_all(golden.parent().unwrap()).unwrap();
+            std::fs::write(&golden, &got).unwrap();
+        }
+        let want = std::fs::read(&golden).expect("fixtures/geo/small_*.geo (UPDATE_GOLDEN=1 writes them)");
+        assert!(
+            got == want,
+            "{mode}: output differs from {} (UPDATE_GOLDEN=1 to update)",
+            golden.display()
+        );
+    }
+}
