@@ -277,3 +277,31 @@ fn unwritable_output_directory_is_an_error_before_any_work() {
     assert!(stderr(&o).contains("no/such/dir"), "{}", stderr(&o));
     assert!(files_in(dir.path()).is_empty());
 }
+
+/// `--check-mesh` without gmsh on PATH is a clear bad-input error and leaves nothing in the
+/// output directory — not even the directory the script check stages its files in (it was
+/// left behind when the export stopped after staging).
+#[test]
+fn geo_check_mesh_without_gmsh_leaves_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = root().join("fixtures/text/small.txt");
+    let o = bin()
+        .current_dir(dir.path())
+        .env("PATH", "/nonexistent")
+        .args([
+            "-i",
+            input.to_str().unwrap(),
+            "--format",
+            "geo",
+            "--check-mesh",
+            "-q",
+            "-o",
+            "foam",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("gmsh"), "{}", stderr(&o));
+    let left = files_in(dir.path());
+    assert!(left.is_empty(), "left behind: {left:?}");
+}

@@ -84,7 +84,7 @@ fn quoted(s: &str) -> Option<&str> {
     Some(&s[a + 1..a + 1 + b])
 }
 
-/// Integer after `key` in a statement like `fluid() = {1:7}` → (1, 7).
+/// The `a:b` range of a statement like `fluid() = {1:7}` → (1, 7).
 fn range(s: &str) -> Option<(usize, usize)> {
     let a = s.find('{')?;
     let b = s.find('}')?;
@@ -333,8 +333,8 @@ pub fn mesh_check(
     unit_m: f64,
     rel_tol: f64,
 ) -> Result<CheckOutcome, PluginError> {
-    let dir = tempfile_dir(file)?;
-    let msh = dir.join("check.msh");
+    let dir = tempfile::tempdir().map_err(|e| PluginError::io(std::env::temp_dir(), e))?;
+    let msh = dir.path().join("check.msh");
     let t = std::time::Instant::now();
     let run = std::process::Command::new("gmsh")
         .arg(file)
@@ -344,7 +344,7 @@ pub fn mesh_check(
         .map_err(|e| PluginError::BadInput(format!("geo: --check-mesh needs gmsh on PATH: {e}")))?;
     let secs = t.elapsed().as_secs_f64();
     let text = std::fs::read_to_string(&msh).unwrap_or_default();
-    let _ = std::fs::remove_dir_all(&dir);
+    drop(dir);
     let mut figures = BTreeMap::new();
     figures.insert("gmsh_seconds".into(), secs);
     let err = String::from_utf8_lossy(&run.stderr)
@@ -379,18 +379,6 @@ pub fn mesh_check(
             )
         },
     })
-}
-
-fn tempfile_dir(file: &Path) -> Result<std::path::PathBuf, PluginError> {
-    let base = std::env::temp_dir().join(format!(
-        "foamexport-geo-check-{}-{}",
-        std::process::id(),
-        file.file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default()
-    ));
-    std::fs::create_dir_all(&base).map_err(|e| PluginError::io(&base, e))?;
-    Ok(base)
 }
 
 #[cfg(test)]

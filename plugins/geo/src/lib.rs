@@ -146,7 +146,7 @@ impl Exporter for GeoExporter {
         } else {
             None
         };
-        staged.remove();
+        drop(staged);
         if !sc.passed {
             return Err(PluginError::CheckFailed(format!(
                 "geo-script: {}: {}",
@@ -207,28 +207,25 @@ impl Exporter for GeoExporter {
 }
 
 /// The script and the files it merges, copied under their final names into a private
-/// directory so the check (and gmsh) can resolve `Merge` before anything is committed.
+/// directory so the check (and gmsh) can resolve `Merge` before anything is committed. The
+/// directory goes when this is dropped, on every path out of the export.
 struct Staged {
-    dir: PathBuf,
+    _dir: tempfile::TempDir,
     script: PathBuf,
 }
 
-impl Staged {
-    fn remove(self) {
-        let _ = std::fs::remove_dir_all(&self.dir);
-    }
-}
-
 fn stage_for_check(near: &Path, text: &str, merged: &[PendingFile]) -> Result<Staged, PluginError> {
-    let dir = near.join(format!(".foamexport-geo-check-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).map_err(|e| PluginError::io(&dir, e))?;
+    let dir = tempfile::Builder::new()
+        .prefix(".foamexport-geo-check-")
+        .tempdir_in(near)
+        .map_err(|e| PluginError::io(near, e))?;
     for m in merged {
-        let name = file_name(m.target());
-        std::fs::copy(m.temp_path(), dir.join(&name)).map_err(|e| PluginError::io(dir.join(&name), e))?;
+        let to = dir.path().join(file_name(m.target()));
+        std::fs::copy(m.temp_path(), &to).map_err(|e| PluginError::io(&to, e))?;
     }
-    let script = dir.join("check.geo");
+    let script = dir.path().join("check.geo");
     std::fs::write(&script, text).map_err(|e| PluginError::io(&script, e))?;
-    Ok(Staged { dir, script })
+    Ok(Staged { _dir: dir, script })
 }
 
 /// The origin shift for `shift-origin` (as the STEP exporter reads it), metres.
