@@ -1,21 +1,26 @@
 //! Compression of the periodic cube to the target porosity with quasi-static equilibrium.
 //!
 //! Protocol (scaled units, sum-volume fraction φ = Σ(4/3)πr³ / L³):
-//! 1. One affine jump from the placement density to φ = min(`jump_fraction`, target)
-//!    (default 1.0: straight to φ = target, the first size at which the union can reach the
-//!    target), relaxed to equilibrium (max|ΣF| ≤ `step_rel_tol`·mean contact force).
-//! 2. If the jump stopped short of the target, steps of `step` in φ up to the target.
-//!    The union porosity is never above φ, so it is measured (exactly) only once φ ≥ target;
-//!    below the target the next φ is extrapolated from the measured porosities (secant,
-//!    15 % beyond) so that one more size normally brackets the target.
-//!    A step whose relaxed state has a contact above the force cap while its porosity is
-//!    still below the target is an error (the cap would be exceeded at the target as well).
-//! 3. Once a step reaches porosity ≥ target, the edge is bracketed by the last two sizes and
-//!    found by false position (Illinois) with bisection fallback, each trial rescaled from
-//!    the larger box's relaxed state and relaxed tightly (≤ `final_rel_tol`), until
-//!    |porosity − target| ≤ tol.
+//! 0. Below jamming (φ = `pre_fraction`), the overlaps of the affinely shrunk placement are
+//!    removed with harmonic soft spheres.
+//! 1. One affine jump to φ = min(`jump_fraction`, target) (default: straight to φ = target,
+//!    the first size at which the union can reach the target), then steps of `step` up to
+//!    φ = target if the jump stopped short, each relaxed loosely (max|ΣF| ≤
+//!    `step_rel_tol`·mean contact force). A loose state above the force cap is an error (the
+//!    cap would be exceeded at the target as well). At φ = target the union porosity is still
+//!    below the target, since overlaps only remove volume.
+//! 2. [`search_edge`]: secant steps in φ with continuation: each trial rescales the last
+//!    relaxed state and relaxes it tightly (≤ `final_rel_tol`, L-BFGS then Newton–CG), until
+//!    |porosity − target| ≤ tol. The first trial does the rearrangement of a ~2 % compression;
+//!    the later ones move φ by ~1e-4, an elastic response that Newton settles in a few steps.
+//!    Measured against the former protocol (one more loose step to bracket the target, then
+//!    false position with each trial restarted from the larger box's state; N = 4 000, seeds
+//!    1–3): 4.4 / 9.0 / 15.1 s → 3.5 / 5.9 / 6.6 s. Restarted trials fell into different
+//!    minima, so porosity(φ) jumped by ~1e-4 between neighbouring trials and the bracket
+//!    shrank by bisection only (9 trials for seed 3).
 
 use super::minimise::{minimise, MinOptions, MinResult, Minimiser, Potential, System};
+use super::newton_cg::{hybrid, CgStats};
 use super::{GenerateError, Progress, Stage};
 use std::time::Instant;
 
@@ -37,6 +42,8 @@ pub struct CompressionOptions {
     pub max_bisections: usize,
     pub max_iter_per_relax: usize,
     pub minimiser: Minimiser,
+    /// Minimiser of the tight relaxations (rel_tol ≤ 1e-4).
+    pub tight_minimiser: Minimiser,
     /// Block-Jacobi preconditioning of L-BFGS.
     pub precondition: bool,
 }
@@ -56,6 +63,10 @@ impl Default for CompressionOptions {
             max_bisections: 60,
             max_iter_per_relax: 200_000,
             minimiser: Minimiser::Lbfgs,
+            // Measured (N = 4 000, seeds 1–3): the search trials took 470–2 400 L-BFGS
+            // iterations each, the L-BFGS → Newton–CG hybrid 2–6 Newton steps after L-BFGS
+            // reached 1e-3 (bisection stage 1.0–10.8 s → 0.8–4.1 s).
+            tight_minimiser: Minimiser::NewtonCg,
             precondition: true,
         }
     }
@@ -69,6 +80,10 @@ pub struct CompressionReport {
     pub minimiser_iterations: usize,
     pub evaluations: usize,
     pub list_rebuilds: usize,
+    /// Hessian–vector products of the Newton–CG relaxations.
+    pub cg_products: usize,
+    /// Newton steps whose CG stopped at negative curvature.
+    pub cg_negative_curvature: usize,
     pub measure_calls: usize,
     pub measure_seconds: f64,
     pub relax_seconds: f64,
@@ -118,7 +133,20 @@ fn relax_with(
         precondition,
         ..MinOptions::default()
     };
-    let r = minimise(sys, opts.minimiser, &o);
+    let method = if rel_tol <= 1e-4 && rel_tol > 0.0 {
+        opts.tight_minimiser
+    } else {
+        opts.minimiser
+    };
+    let r = if method == Minimiser::NewtonCg {
+        let mut st = CgStats::default();
+        let r = hybrid(sys, &o, &mut st);
+        rep.cg_products += st.products;
+        rep.cg_negative_curvature += st.negative_curvature;
+        r
+    } else {
+        minimise(sys, method, &o)
+    };
     rep.minimiser_iterations += r.iterations;
     if !r.converged {
         rep.unconverged_relaxations += 1;
@@ -198,10 +226,12 @@ pub fn compress(
             minimiser_iterations: rep.minimiser_iterations,
         });
     }
-    let mut cur_p: Option<f64> = None;
-    let mut prev_measured: Option<(f64, f64)> = None;
-    let mut hi_state: Vec<[f64; 3]>;
-    let (hi, lo) = loop {
+    // Stage 1: compress to sum fraction min(jump_fraction, target) in one jump, then in steps
+    // of `step` up to φ = target, each relaxed loosely. At φ = target the union porosity is
+    // still below the target (overlaps only remove volume), so this never overshoots.
+    let first = opts.jump_fraction.min(target);
+    let mut relaxed_at_target = false;
+    while phi < target {
         if rep.compression_steps >= opts.max_steps {
             return Err(GenerateError::IterationBound {
                 stage: "compression steps",
@@ -209,28 +239,11 @@ pub fn compress(
                 detail: format!("sum fraction {phi:.5}"),
             });
         }
-        hi_state = sys.pos.clone();
-        let hi_edge = sys.edge;
-        let hi_p = cur_p;
-        let first = opts.jump_fraction.min(target);
         let next = if phi < first {
             first
-        } else if phi < target {
-            (phi + opts.step).min(target)
         } else {
-            // Measured below the target at φ ≥ target: extrapolate φ(porosity) with the
-            // secant slope of the last two measures (1.3 before that), 15 % beyond, so that
-            // the next size brackets the target closely.
-            let p = cur_p.unwrap_or(phi);
-            let slope = match prev_measured {
-                Some((phi0, p0)) if p > p0 => ((phi - phi0) / (p - p0)).clamp(1.0, 3.0),
-                _ => 1.3,
-            };
-            phi + (1.15 * slope * (target - p) + 2.0 * tol).clamp(1e-6, opts.step.max(1e-6) * 5.0)
+            (phi + opts.step).min(target)
         };
-        if let Some(p) = cur_p {
-            prev_measured = Some((phi, p));
-        }
         sys.rescale(edge_at(next));
         phi = next;
         rep.compression_steps += 1;
@@ -242,118 +255,140 @@ pub fn compress(
             abs_loose,
             &mut rep,
         );
-        cur_p = if phi >= target {
-            Some(measure(sys, &mut rep)?)
-        } else {
-            None
-        };
         progress(Progress {
             stage: Stage::Compression,
             step: rep.compression_steps,
             box_edge_m: sys.edge * scale_m,
             sum_fraction: phi,
-            porosity: cur_p,
+            porosity: None,
             max_force_ratio: r.last.max_ratio,
             unbalanced_force: r.last.unbalanced(),
             minimiser_iterations: rep.minimiser_iterations,
         });
-        match cur_p {
-            Some(p) if p >= target => break ((hi_edge, hi_p), (sys.edge, p)),
-            _ => {
-                if r.last.max_ratio > cap {
-                    return Err(GenerateError::ForceRatioExceeded {
-                        ratio: r.last.max_ratio,
-                        cap,
-                        porosity: cur_p.unwrap_or(f64::NAN),
-                        sum_fraction: phi,
-                        box_edge_m: sys.edge * scale_m,
-                        final_state: false,
-                    });
-                }
-            }
+        if phi < target && r.last.max_ratio > cap {
+            return Err(GenerateError::ForceRatioExceeded {
+                ratio: r.last.max_ratio,
+                cap,
+                porosity: f64::NAN,
+                sum_fraction: phi,
+                box_edge_m: sys.edge * scale_m,
+                final_state: false,
+            });
         }
-    };
-    // Bracket: hi = (edge, porosity < target), lo = (edge, porosity ≥ target).
+        relaxed_at_target = true;
+    }
+    if !relaxed_at_target {
+        // The pre-stage (or the placement) ended exactly at φ = target: relax it loosely.
+        relax(sys, opts, opts.step_rel_tol, abs_loose, &mut rep);
+    }
+    let mut p = measure(sys, &mut rep)?;
+    search_edge(
+        sys,
+        target,
+        tol,
+        cap,
+        opts,
+        scale_m,
+        phi,
+        &mut p,
+        &mut measure,
+        &mut rep,
+        progress,
+    )?;
+    Ok(rep)
+}
+
+/// dp/dφ of a relaxed packing above jamming before a second point is measured (measured:
+/// 0.78 for the paper's recipe at porosity 0.80, N = 400–4 000, seeds 1–3).
+const INITIAL_SLOPE: f64 = 0.78;
+
+/// Stage 2: the box edge whose relaxed state has porosity within `tol` of `target`, by a
+/// secant search in φ with continuation: each trial rescales the *last* relaxed state (a
+/// change of ~1e-4 in φ from the second trial on, an elastic response without
+/// rearrangements) and relaxes it tightly, so porosity(φ) is smooth along the search and
+/// Newton converges in a few steps. Once the target is bracketed a secant point outside the
+/// bracket is replaced by its midpoint.
+#[allow(clippy::too_many_arguments)]
+fn search_edge(
+    sys: &mut System,
+    target: f64,
+    tol: f64,
+    cap: f64,
+    opts: &CompressionOptions,
+    scale_m: f64,
+    mut phi: f64,
+    p: &mut f64,
+    measure: &mut dyn FnMut(&System, &mut CompressionReport) -> Result<f64, GenerateError>,
+    rep: &mut CompressionReport,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<(), GenerateError> {
     let t_bis = Instant::now();
-    let (mut e_hi, p_hi0) = hi;
-    let (mut e_lo, mut p_lo) = lo;
-    // Unmeasured (φ < target ⇒ porosity < target): use φ as a bound for interpolation.
-    let mut p_hi = p_hi0.unwrap_or_else(|| frac(e_hi).min(target - tol));
-    // The last step itself may already be within tol; it still needs the tight relaxation
-    // from the larger box's state like every trial, so it is not taken as is.
-    let mut side = 0i32;
-    let (mut w_hi, mut w_lo) = (1.0f64, 1.0f64);
+    let vsum: f64 = sys
+        .radii
+        .iter()
+        .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+        .sum();
+    let edge_at = |phi: f64| (vsum / phi).cbrt();
+    let mut prev: Option<(f64, f64)> = None;
+    // Bracket: largest φ measured below the target, smallest above it.
+    let mut below: Option<f64> = (*p < target).then_some(phi);
+    let mut above: Option<f64> = (*p > target).then_some(phi);
     for k in 0..opts.max_bisections {
         rep.bisection_iterations = k + 1;
-        // Illinois false position on porosity(edge) − target, bisection if degenerate.
-        let (fa, fb) = ((p_hi - target) * w_hi, (p_lo - target) * w_lo);
-        let mut e = if fb != fa {
-            e_hi + (e_lo - e_hi) * (0.0 - fa) / (fb - fa)
-        } else {
-            0.5 * (e_hi + e_lo)
+        let slope = match prev {
+            Some((phi0, p0)) if (phi - phi0).abs() > 1e-12 => ((*p - p0) / (phi - phi0)).clamp(0.3, 1.5),
+            _ => INITIAL_SLOPE,
         };
-        let (a, b) = (e_lo.min(e_hi), e_lo.max(e_hi));
-        let margin = 0.02 * (b - a);
-        if !(e > a + margin && e < b - margin) {
-            e = 0.5 * (a + b);
+        let mut next = phi + ((target - *p) / slope).clamp(-0.05, 0.05);
+        if let (Some(a), Some(b)) = (below, above) {
+            let (lo, hi) = (a.min(b), a.max(b));
+            if !(next > lo && next < hi) {
+                next = 0.5 * (lo + hi);
+            }
         }
-        if k == 0 && (p_lo - target).abs() <= tol {
-            // Try the lower end first: it is within tolerance already.
-            e = e_lo;
-        }
-        sys.pos.clone_from(&hi_state);
-        sys.edge = e_hi;
-        sys.rescale(e);
-        let r = relax(sys, opts, opts.final_rel_tol, abs_tight, &mut rep);
-        let p = measure(sys, &mut rep)?;
+        prev = Some((phi, *p));
+        sys.rescale(edge_at(next));
+        phi = next;
+        let r = relax(sys, opts, opts.final_rel_tol, 1e-13, rep);
+        *p = measure(sys, rep)?;
         progress(Progress {
             stage: Stage::Bisection,
             step: k + 1,
-            box_edge_m: e * scale_m,
-            sum_fraction: frac(e),
-            porosity: Some(p),
+            box_edge_m: sys.edge * scale_m,
+            sum_fraction: phi,
+            porosity: Some(*p),
             max_force_ratio: r.last.max_ratio,
             unbalanced_force: r.last.unbalanced(),
             minimiser_iterations: rep.minimiser_iterations,
         });
-        if (p - target).abs() <= tol {
+        if (*p - target).abs() <= tol {
             rep.final_unbalanced = r.last.unbalanced();
             rep.final_max_ratio = r.last.max_ratio;
-            rep.final_porosity = p;
+            rep.final_porosity = *p;
             rep.bisection_seconds = t_bis.elapsed().as_secs_f64();
             rep.evaluations = sys.evaluations;
             rep.list_rebuilds = sys.rebuilds;
-            return Ok(rep);
+            return Ok(());
         }
-        if p < target {
-            e_hi = e;
-            p_hi = p;
-            hi_state = sys.pos.clone();
-            if side == -1 {
-                w_lo *= 0.5;
+        if *p < target {
+            if r.last.max_ratio > cap {
+                return Err(GenerateError::ForceRatioExceeded {
+                    ratio: r.last.max_ratio,
+                    cap,
+                    porosity: *p,
+                    sum_fraction: phi,
+                    box_edge_m: sys.edge * scale_m,
+                    final_state: false,
+                });
             }
-            side = -1;
-            w_hi = 1.0;
+            below = Some(below.map_or(phi, |b: f64| b.max(phi)));
         } else {
-            e_lo = e;
-            p_lo = p;
-            if side == 1 {
-                w_hi *= 0.5;
-            }
-            side = 1;
-            w_lo = 1.0;
-        }
-        if (e_lo - e_hi).abs() <= 1e-15 * e_hi {
-            break;
+            above = Some(above.map_or(phi, |a: f64| a.min(phi)));
         }
     }
     Err(GenerateError::IterationBound {
-        stage: "porosity bisection",
+        stage: "porosity search",
         bound: opts.max_bisections,
-        detail: format!(
-            "bracket porosity [{p_hi}, {p_lo}] at edges [{:e}, {:e}] m",
-            e_hi * scale_m,
-            e_lo * scale_m
-        ),
+        detail: format!("last trial: sum fraction {phi:.6}, porosity {p:.6}, target {target}"),
     })
 }

@@ -14,23 +14,23 @@ use crate::contact::ContactSolver;
 use rayon::prelude::*;
 
 #[derive(Debug, Clone, Copy)]
-struct Pair {
-    i: u32,
-    j: u32,
-    off: [f64; 3],
-    rsum: f64,
-    rbar: f64,
+pub(super) struct Pair {
+    pub(super) i: u32,
+    pub(super) j: u32,
+    pub(super) off: [f64; 3],
+    pub(super) rsum: f64,
+    pub(super) rbar: f64,
 }
 
 /// Per-pair evaluation slot: force vector on j (= −force on i), |f|, energy.
 #[derive(Debug, Clone, Copy, Default)]
-struct Slot {
-    fv: [f64; 3],
-    f: f64,
-    u: f64,
-    ratio: f64,
+pub(super) struct Slot {
+    pub(super) fv: [f64; 3],
+    pub(super) f: f64,
+    pub(super) u: f64,
+    pub(super) ratio: f64,
     /// dF/dδ (scaled).
-    k: f64,
+    pub(super) k: f64,
 }
 
 /// Outcome of one energy/gradient evaluation.
@@ -77,8 +77,11 @@ pub struct System {
     pub skin: f64,
     pub solver: ContactSolver,
     pub potential: Potential,
-    pairs: Vec<Pair>,
-    slots: Vec<Slot>,
+    pub(super) pairs: Vec<Pair>,
+    pub(super) slots: Vec<Slot>,
+    /// Per-range force (and block) buffers of [`System::evaluate`], PARTS × N each.
+    part_grad: Vec<[f64; 3]>,
+    part_blocks: Vec<[f64; 6]>,
     ref_pos: Vec<[f64; 3]>,
     /// Verlet-list rebuilds so far.
     pub rebuilds: usize,
@@ -91,7 +94,21 @@ pub struct System {
 }
 
 const PAR_MIN_PAIRS: usize = 4096;
-const CHUNK: usize = 1024;
+/// Fixed number of pair ranges of [`System::evaluate`] (independent of the thread count).
+const PARTS: usize = 4;
+
+/// One pair range of [`System::evaluate`]: its index, force and block buffers, and slots.
+type PartJob<'a> = (usize, ((&'a mut [[f64; 3]], &'a mut [[f64; 6]]), &'a mut [Slot]));
+
+/// Partial sums of one range of pair slots.
+#[derive(Debug, Clone, Copy, Default)]
+struct Partial {
+    energy: f64,
+    fsum: f64,
+    contacts: usize,
+    max_ratio: f64,
+    ksum: f64,
+}
 
 impl System {
     pub fn new(pos: Vec<[f64; 3]>, radii: Vec<f64>, edge: f64, solver: ContactSolver) -> Self {
@@ -106,6 +123,8 @@ impl System {
             potential: Potential::Chan,
             pairs: Vec::new(),
             slots: Vec::new(),
+            part_grad: Vec::new(),
+            part_blocks: Vec::new(),
             ref_pos: Vec::new(),
             rebuilds: 0,
             evaluations: 0,
@@ -274,64 +293,115 @@ impl System {
                 k,
             };
         };
-        if self.pairs.len() >= PAR_MIN_PAIRS {
-            self.pairs
-                .par_chunks(CHUNK)
-                .zip(self.slots.par_chunks_mut(CHUNK))
-                .for_each(|(ps, ss)| {
-                    for (p, s) in ps.iter().zip(ss.iter_mut()) {
-                        one(p, s);
-                    }
-                });
-        } else {
-            for (p, s) in self.pairs.iter().zip(self.slots.iter_mut()) {
-                one(p, s);
-            }
-        }
-        for g in grad.iter_mut() {
-            *g = [0.0; 3];
-        }
-        let mut e = 0.0;
-        let mut fsum = 0.0;
-        let mut contacts = 0usize;
-        let mut max_ratio = 0.0f64;
+        // The pairs are split into PARTS fixed contiguous ranges; each range evaluates its
+        // slots in order and scatters its forces (and preconditioner blocks) into its own
+        // buffer; the buffers are then added in range order. Fixed ranges and orders: the
+        // same result for any number of threads. (A per-bubble gather through an adjacency
+        // list was measured slower: its random reads of the slots cost more than the second
+        // core gained.)
+        let n = pos.len();
         let want_blocks = self.want_blocks;
-        if want_blocks {
-            self.blocks.clear();
-            self.blocks.resize(self.pos.len(), [0.0; 6]);
+        let m = self.pairs.len();
+        let bounds: Vec<usize> = (0..=PARTS).map(|k| k * m / PARTS).collect();
+        if self.part_grad.len() != PARTS * n {
+            self.part_grad = vec![[0.0; 3]; PARTS * n];
         }
-        let mut ksum = 0.0;
-        for (p, s) in self.pairs.iter().zip(&self.slots) {
-            if s.f == 0.0 && s.u == 0.0 {
-                continue;
+        if self.part_blocks.len() != PARTS * n {
+            self.part_blocks = vec![[0.0; 6]; PARTS * n];
+        }
+        let run = |(k, ((gs, bs), ss)): PartJob| -> Partial {
+            let mut acc = Partial::default();
+            gs.iter_mut().for_each(|g| *g = [0.0; 3]);
+            if want_blocks {
+                bs.iter_mut().for_each(|b| *b = [0.0; 6]);
             }
-            let (i, j) = (p.i as usize, p.j as usize);
-            for (k, fk) in s.fv.iter().enumerate() {
-                grad[i][k] += fk;
-                grad[j][k] -= fk;
-            }
-            if want_blocks && i != j && s.f > 0.0 {
-                // Normal stiffness block k n nᵀ (n = fv / f).
-                let c = s.k / (s.f * s.f);
-                let v = s.fv;
-                let b = [
-                    c * v[0] * v[0],
-                    c * v[0] * v[1],
-                    c * v[0] * v[2],
-                    c * v[1] * v[1],
-                    c * v[1] * v[2],
-                    c * v[2] * v[2],
-                ];
-                for (k, bk) in b.iter().enumerate() {
-                    self.blocks[i][k] += bk;
-                    self.blocks[j][k] += bk;
+            let ps = &self.pairs[bounds[k]..bounds[k + 1]];
+            for (p, s) in ps.iter().zip(ss.iter_mut()) {
+                one(p, s);
+                if s.f == 0.0 && s.u == 0.0 {
+                    continue;
                 }
-                ksum += s.k;
+                acc.energy += s.u;
+                acc.fsum += s.f;
+                acc.contacts += 1;
+                acc.max_ratio = acc.max_ratio.max(s.ratio);
+                let (i, j) = (p.i as usize, p.j as usize);
+                if i == j {
+                    continue; // a bubble and its own image: no net force
+                }
+                for (c, fc) in s.fv.iter().enumerate() {
+                    gs[i][c] += fc;
+                    gs[j][c] -= fc;
+                }
+                if want_blocks && s.f > 0.0 {
+                    // Normal stiffness block k n nᵀ (n = fv / f).
+                    let c = s.k / (s.f * s.f);
+                    let v = s.fv;
+                    let b = [
+                        c * v[0] * v[0],
+                        c * v[0] * v[1],
+                        c * v[0] * v[2],
+                        c * v[1] * v[1],
+                        c * v[1] * v[2],
+                        c * v[2] * v[2],
+                    ];
+                    for (q, bq) in b.iter().enumerate() {
+                        bs[i][q] += bq;
+                        bs[j][q] += bq;
+                    }
+                    acc.ksum += s.k;
+                }
             }
-            e += s.u;
-            fsum += s.f;
-            contacts += 1;
-            max_ratio = max_ratio.max(s.ratio);
+            acc
+        };
+        let mut slot_parts: Vec<&mut [Slot]> = Vec::with_capacity(PARTS);
+        let mut rest: &mut [Slot] = &mut self.slots;
+        for k in 0..PARTS {
+            let (a, b) = rest.split_at_mut(bounds[k + 1] - bounds[k]);
+            slot_parts.push(a);
+            rest = b;
+        }
+        let jobs = self
+            .part_grad
+            .chunks_mut(n.max(1))
+            .zip(self.part_blocks.chunks_mut(n.max(1)))
+            .zip(slot_parts)
+            .enumerate();
+        let partials: Vec<Partial> = if m >= PAR_MIN_PAIRS {
+            jobs.collect::<Vec<_>>().into_par_iter().map(run).collect()
+        } else {
+            jobs.map(run).collect()
+        };
+        let mut tot = Partial::default();
+        for q in &partials {
+            tot.energy += q.energy;
+            tot.fsum += q.fsum;
+            tot.contacts += q.contacts;
+            tot.max_ratio = tot.max_ratio.max(q.max_ratio);
+            tot.ksum += q.ksum;
+        }
+        let (e, fsum, contacts, max_ratio, ksum) =
+            (tot.energy, tot.fsum, tot.contacts, tot.max_ratio, tot.ksum);
+        for (b, g) in grad.iter_mut().enumerate() {
+            let mut a = self.part_grad[b];
+            for k in 1..PARTS {
+                let q = self.part_grad[k * n + b];
+                a = [a[0] + q[0], a[1] + q[1], a[2] + q[2]];
+            }
+            *g = a;
+        }
+        if want_blocks {
+            self.blocks.resize(n, [0.0; 6]);
+            for (b, out) in self.blocks.iter_mut().enumerate() {
+                let mut a = self.part_blocks[b];
+                for k in 1..PARTS {
+                    let q = &self.part_blocks[k * n + b];
+                    for (x, y) in a.iter_mut().zip(q) {
+                        *x += y;
+                    }
+                }
+                *out = a;
+            }
         }
         let max_net = grad
             .iter()
@@ -374,6 +444,8 @@ impl System {
 pub enum Minimiser {
     Lbfgs,
     Fire,
+    /// Line-search Newton–CG on the sparse Hessian ([`super::newton_cg`]).
+    NewtonCg,
 }
 
 /// Stopping rule: converged when max|ΣF_i| ≤ rel_tol·mean contact force, or ≤ abs_tol.
@@ -424,13 +496,29 @@ fn apply_blocks(blocks: &[[f64; 6]], v: &[f64], out: &mut [f64]) {
     }
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+/// Vectors at least this long are processed in parallel, in fixed chunks of [`VEC_CHUNK`]
+/// whose partial dot products are added in chunk order (the same bits at any thread count).
+/// Below it one chunk, sequentially: rayon's overhead exceeded the work (N ≲ 20 000).
+const PAR_MIN_LEN: usize = 65_536;
+const VEC_CHUNK: usize = 16_384;
+
+fn dot_seq(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// q += a·x, then (in the same pass over memory) dot(next, q) if `next` is given, else 0.
-/// The dot is summed in index order, so it is bit-identical to a separate [`dot`].
-fn axpy_then_dot(q: &mut [f64], a: f64, x: &[f64], next: Option<&[f64]>) -> f64 {
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    if a.len() < PAR_MIN_LEN {
+        return dot_seq(a, b);
+    }
+    let parts: Vec<f64> = a
+        .par_chunks(VEC_CHUNK)
+        .zip(b.par_chunks(VEC_CHUNK))
+        .map(|(x, y)| dot_seq(x, y))
+        .collect();
+    parts.iter().sum()
+}
+
+fn axpy_then_dot_seq(q: &mut [f64], a: f64, x: &[f64], next: Option<&[f64]>) -> f64 {
     match next {
         Some(n) => q.iter_mut().zip(x).zip(n).fold(-0.0, |acc, ((qk, xk), nk)| {
             *qk += a * xk;
@@ -445,6 +533,28 @@ fn axpy_then_dot(q: &mut [f64], a: f64, x: &[f64], next: Option<&[f64]>) -> f64 
     }
 }
 
+/// q += a·x, then (in the same pass over memory) dot(next, q) if `next` is given, else 0.
+/// The dot is summed in the order of [`dot`], so it is bit-identical to a separate one.
+fn axpy_then_dot(q: &mut [f64], a: f64, x: &[f64], next: Option<&[f64]>) -> f64 {
+    if q.len() < PAR_MIN_LEN {
+        return axpy_then_dot_seq(q, a, x, next);
+    }
+    let parts: Vec<f64> = match next {
+        Some(n) => q
+            .par_chunks_mut(VEC_CHUNK)
+            .zip(x.par_chunks(VEC_CHUNK))
+            .zip(n.par_chunks(VEC_CHUNK))
+            .map(|((qc, xc), nc)| axpy_then_dot_seq(qc, a, xc, Some(nc)))
+            .collect(),
+        None => q
+            .par_chunks_mut(VEC_CHUNK)
+            .zip(x.par_chunks(VEC_CHUNK))
+            .map(|(qc, xc)| axpy_then_dot_seq(qc, a, xc, None))
+            .collect(),
+    };
+    parts.iter().sum()
+}
+
 fn max_disp(d: &[[f64; 3]]) -> f64 {
     d.iter()
         .map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
@@ -457,6 +567,7 @@ pub fn minimise(sys: &mut System, method: Minimiser, o: &MinOptions) -> MinResul
     match method {
         Minimiser::Lbfgs => lbfgs(sys, o),
         Minimiser::Fire => fire(sys, o),
+        Minimiser::NewtonCg => super::newton_cg::hybrid(sys, o, &mut super::newton_cg::CgStats::default()),
     }
 }
 
@@ -690,5 +801,40 @@ pub fn fire(sys: &mut System, o: &MinOptions) -> MinResult {
         converged: converged(&ev, o),
         stalled: false,
         last: ev,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The long-vector path (N ≳ 22 000 bubbles) gives the same bits on 1 and 2 threads, and
+    /// the fused axpy + dot equals a separate dot.
+    #[test]
+    fn long_vector_products_do_not_depend_on_threads() {
+        let n = 3 * PAR_MIN_LEN + 123;
+        let a: Vec<f64> = (0..n).map(|i| ((i as f64) * 0.37).sin()).collect();
+        let b: Vec<f64> = (0..n).map(|i| ((i as f64) * 0.11).cos()).collect();
+        let c: Vec<f64> = (0..n).map(|i| 1.0 / (1.0 + i as f64)).collect();
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| {
+                    let mut q = a.clone();
+                    let fused = axpy_then_dot(&mut q, 0.25, &b, Some(&c));
+                    (dot(&a, &b), fused, dot(&c, &q), q)
+                })
+        };
+        let (d1, f1, s1, q1) = run(1);
+        let (d2, f2, s2, q2) = run(2);
+        assert_eq!(d1.to_bits(), d2.to_bits());
+        assert_eq!(f1.to_bits(), f2.to_bits());
+        assert_eq!(f1.to_bits(), s1.to_bits());
+        assert_eq!(s1.to_bits(), s2.to_bits());
+        assert_eq!(q1, q2);
+        let plain: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+        assert!((d1 - plain).abs() <= 1e-12 * plain.abs().max(1.0));
     }
 }

@@ -12,6 +12,8 @@
 pub mod compression;
 pub mod distribution;
 pub mod minimise;
+pub mod newton_cg;
+pub mod order;
 pub mod params;
 pub mod placement;
 #[cfg(test)]
@@ -162,19 +164,22 @@ pub struct Generated {
 /// Unbalanced force bound of the returned scene.
 pub const FINAL_UNBALANCED_MAX: f64 = 1e-6;
 
-fn to_scene(sys: &System, scale: f64, provenance: &Provenance) -> Scene {
+/// The scene of `sys` in metres, bubbles back in the order before the internal Z-order
+/// (`order[k]` = original index of internal bubble k).
+fn to_scene(sys: &System, order: &[u32], scale: f64, provenance: &Provenance) -> Scene {
     let b = PeriodicBox::cube(sys.edge * scale);
+    let internal: Vec<Sphere> = sys
+        .pos
+        .iter()
+        .zip(&sys.radii)
+        .map(|(p, r)| Sphere {
+            centre: b.wrap([p[0] * scale, p[1] * scale, p[2] * scale]),
+            radius: r * scale,
+        })
+        .collect();
     Scene {
         periodic_box: b,
-        spheres: sys
-            .pos
-            .iter()
-            .zip(&sys.radii)
-            .map(|(p, r)| Sphere {
-                centre: b.wrap([p[0] * scale, p[1] * scale, p[2] * scale]),
-                radius: r * scale,
-            })
-            .collect(),
+        spheres: order::unpermute(&internal, order),
         provenance: provenance.clone(),
     }
 }
@@ -245,9 +250,15 @@ pub fn generate_with(
     };
 
     let t = Instant::now();
-    let mut sys = System::new(placed.centres, radii, edge0, params.contact_solver);
+    let z = order::z_order(&placed.centres, edge0);
+    let mut sys = System::new(
+        order::permute(&placed.centres, &z),
+        order::permute(&radii, &z),
+        edge0,
+        params.contact_solver,
+    );
     let mut porosity = |s: &System| -> Result<f64, GenerateError> {
-        let scene = to_scene(s, r_mean, &provenance);
+        let scene = to_scene(s, &z, r_mean, &provenance);
         foamexport_measure::measure(&scene)
             .map(|m| m.porosity)
             .map_err(|e| GenerateError::Measure(e.to_string()))
@@ -268,7 +279,7 @@ pub fn generate_with(
     timings.bisection = crep.bisection_seconds;
 
     let t = Instant::now();
-    let scene = to_scene(&sys, r_mean, &provenance);
+    let scene = to_scene(&sys, &z, r_mean, &provenance);
     let stats = contact_statistics(&scene, params.surface_tension);
     timings.statistics = t.elapsed().as_secs_f64();
     let edge_m = scene.periodic_box.edges[0];

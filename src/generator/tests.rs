@@ -32,6 +32,12 @@ fn bench() {
     if std::env::var("BENCH_NOPRE").is_ok() {
         o.precondition = false;
     }
+    if std::env::var("BENCH_NEWTON").is_ok() {
+        o.minimiser = Minimiser::NewtonCg;
+    }
+    if std::env::var("BENCH_TIGHT_NEWTON").is_ok() {
+        o.tight_minimiser = Minimiser::NewtonCg;
+    }
     if std::env::var("BENCH_FIRE").is_ok() {
         o.minimiser = Minimiser::Fire;
     }
@@ -265,4 +271,60 @@ fn deterministic_across_thread_counts() {
     // Same seed, same thread count: identical too; another seed differs.
     let c = run(&small(1500, 5)).unwrap();
     assert_ne!(a.scene.spheres[0].centre, c.scene.spheres[0].centre);
+}
+
+/// Time of one force evaluation on a relaxed N = 4 000 packing (for profiling:
+/// `cargo test --release --lib eval_timing -- --ignored --nocapture`).
+#[test]
+#[ignore]
+fn eval_timing() {
+    let n: usize = std::env::var("BENCH_N")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(4000);
+    // A fixed scene (BENCH_SCENE = a foamexport .txt) keeps A/B timings on the same packing.
+    let scene = match std::env::var("BENCH_SCENE") {
+        Ok(path) => {
+            let reg = crate::registry::Registry::builtin();
+            let path = std::path::PathBuf::from(path);
+            let reader = reg.reader_for(&path).unwrap();
+            reader.read(&path, &Default::default()).unwrap().scene
+        }
+        Err(_) => run(&small(n, 1)).unwrap().scene,
+    };
+    let n = scene.spheres.len();
+    let r_mean = scene.spheres.iter().map(|s| s.radius).sum::<f64>() / n as f64;
+    let pos: Vec<[f64; 3]> = scene
+        .spheres
+        .iter()
+        .map(|s| s.centre.map(|c| c / r_mean))
+        .collect();
+    let radii: Vec<f64> = scene.spheres.iter().map(|s| s.radius / r_mean).collect();
+    let mut sys = minimise::System::new(
+        pos,
+        radii,
+        scene.periodic_box.edges[0] / r_mean,
+        crate::contact::ContactSolver::ClosedForm,
+    );
+    let mut grad = vec![[0.0; 3]; n];
+    println!(
+        "pairs {} ({:.1} per bubble)",
+        sys.pairs.len(),
+        sys.pairs.len() as f64 / n as f64
+    );
+    for wb in [false, true] {
+        sys.want_blocks = wb;
+        let t = std::time::Instant::now();
+        let reps: usize = std::env::var("BENCH_REPS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(300);
+        for _ in 0..reps {
+            std::hint::black_box(sys.evaluate(&mut grad));
+        }
+        println!(
+            "N {n} blocks {wb}: {:.3} ms per evaluation",
+            t.elapsed().as_secs_f64() / reps as f64 * 1e3
+        );
+    }
 }
