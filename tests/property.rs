@@ -80,13 +80,15 @@ proptest! {
     }
 }
 
-/// KNOWN FAILURE (ignored; issue 5), found by the property test with a random seed: the default
-/// STL engine's fluid mesh of this two-sphere scene (a ball of radius 0.42 L crossing three
-/// sides, a smaller one inside the box touching it) is 6.4 % short of the exact volume, so the
-/// STL volume check refuses the export (exit 1, nothing written). Same before the in-memory
-/// checks. Run with `--ignored`.
+/// Regression (issue 5), found by the property test with a random seed: a two-sphere scene (a
+/// ball of radius 0.42 L crossing three sides, a smaller one inside the box touching it
+/// through a window whose sagitta on the small ball is below the default tolerance). The
+/// default STL engine's fluid mesh was 6.4 % short of the exact volume (the small ball's
+/// patch was meshed as flat triangles across the window: each within the tolerance of the
+/// sphere, standing for the rest of the ball), so the STL volume check refused the export.
+/// Fixed in `plugins/stl/src/sphere_patch.rs` (`off_plane`); window-size scans are in
+/// `plugins/stl/tests/tiny_window.rs`.
 #[test]
-#[ignore]
 fn regression_stl_fluid_volume_two_spheres() {
     run_all(&[
         (

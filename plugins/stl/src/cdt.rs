@@ -185,12 +185,13 @@ impl FaceCdt {
             .collect()
     }
 
-    /// Refine: while a triangle is `bad`, insert its chart centroid (lifted to 3D by
+    /// Refine: while a triangle is `bad` (given its 3D vertices, their side bits and its
+    /// chart vertices, counter-clockwise), insert its chart centroid (lifted to 3D by
     /// `lift`). At most `max_passes` passes and `max_points` Steiner points; returns the
     /// number of bad triangles left.
     pub fn refine(
         &mut self,
-        bad: impl Fn(&[[f64; 3]; 3], [u8; 3]) -> bool,
+        bad: impl Fn(&[[f64; 3]; 3], [u8; 3], &[[f64; 2]; 3]) -> bool,
         lift: impl Fn([f64; 2]) -> [f64; 3],
         max_passes: usize,
         max_points: usize,
@@ -201,7 +202,7 @@ impl FaceCdt {
             for (ids, c) in self.inner() {
                 let p = [self.pos[ids[0]], self.pos[ids[1]], self.pos[ids[2]]];
                 let s = [self.sides[ids[0]], self.sides[ids[1]], self.sides[ids[2]]];
-                if bad(&p, s) {
+                if bad(&p, s, &c) {
                     todo.push([
                         (c[0][0] + c[1][0] + c[2][0]) / 3.0,
                         (c[0][1] + c[1][1] + c[2][1]) / 3.0,

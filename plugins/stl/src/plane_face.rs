@@ -29,7 +29,7 @@ pub(crate) fn mesh_plane(
     let plane = plane_value(brep, axis, max);
     if let Some(me) = max_edge {
         cdt.refine(
-            |t, _| longest_edge(t) > me,
+            |t, _, _| longest_edge(t) > me,
             |z| {
                 let mut p = [0.0; 3];
                 p[axis] = plane;

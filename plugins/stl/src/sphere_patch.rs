@@ -10,14 +10,16 @@
 //! valid ones the pole farthest from every boundary node is taken (least distortion).
 //!
 //! Refinement: a triangle is split (chart centroid inserted, lifted exactly onto the
-//! sphere) while its exact deviation `r − dist(centre, triangle)` exceeds `tol`, its
-//! longest edge exceeds `max_edge`, or its three nodes lie on one box side (a flat
-//! triangle there would coincide with the planar side face).
+//! sphere) while its exact deviation `r − dist(centre, triangle)` exceeds `tol` (the mesh
+//! is near the sphere), the piece of sphere it stands for strays more than `tol` from it
+//! (`off_plane`: the sphere is near the mesh; issue 5), its longest edge exceeds
+//! `max_edge`, or its three nodes lie on one box side (a flat triangle there would coincide
+//! with the planar side face).
 
 use crate::cdt::FaceCdt;
 use crate::discretise::Discretised;
 use crate::face_mesh::{face_loops, fail, FaceFail, FaceMesh};
-use crate::geom::{cross, dot, longest_edge, norm, scale, sphere_deviation, sub, P};
+use crate::geom::{add, cross, dot, longest_edge, norm, scale, sphere_deviation, sub, P};
 use foamexport_brep::{Brep, Curve, Face};
 
 /// Stereographic chart of a sphere from pole `s` (unit): `z = (u·e1, u·e2) / (1 − u·s)`.
@@ -122,6 +124,99 @@ fn choose_pole(brep: &Brep, face: &Face, c: P, r: f64, pos: &[P], loops: &[Vec<u
     best.map(|b| b.1)
 }
 
+/// How far, metres, the part of the sphere that a chart triangle stands for (the lift of
+/// the straight chart triangle `z`, counter-clockwise) strays from the flat triangle `t`
+/// (3D, same order; stored orientation `t[0], t[2], t[1]`): its largest distance below the
+/// plane of `t` (the side of the sphere's centre), or, if `t` is inverted (its outward side
+/// faces the centre), its largest distance from that plane on either side.
+///
+/// `sphere_deviation` bounds one side of the tolerance: every point of the flat triangle is
+/// near the sphere. This bounds the other side: the piece of sphere the triangle replaces
+/// must be near it. The two differ when a chart triangle whose vertices are close together
+/// in 3D stands for a large part of the sphere, e.g. the initial CDT of a patch that is a
+/// whole ball minus a window (or a cap cut off by a box side) whose sagitta is below the
+/// tolerance (issue 5): all its boundary nodes lie on the tiny circle, so the triangles of
+/// the boundary polygon are flat pieces across the window, within the tolerance of the
+/// sphere, inverted, standing for the rest of the ball (up to `2r` from their plane). The
+/// refinement then grows the mesh out from the window over the ball.
+///
+/// A correctly oriented triangle whose region is the spherical triangle radially over it
+/// has its region above its plane (by at most the deviation), so this splits nothing that
+/// the deviation test accepts: meshes of ordinary patches do not change.
+///
+/// Exact: the height `n·(x − c)` is linear on the sphere, so its extremes over the region
+/// are at the sphere's points `c ± r·n` if they lie in the region, else on the lift of one
+/// of the three chart edges, where the height is a ratio of quadratics in the edge
+/// parameter (stationary points: one quadratic equation per edge), or at a vertex.
+fn off_plane(ch: &Chart, t: &[P; 3], z: &[[f64; 2]; 3]) -> f64 {
+    // Outward normal of the stored orientation (t0, t2, t1).
+    let n = cross(sub(t[2], t[0]), sub(t[1], t[0]));
+    let l = norm(n);
+    if l.is_nan() || l <= 0.0 {
+        return f64::INFINITY;
+    }
+    let n = scale(n, 1.0 / l);
+    let height = |p: P| dot(n, sub(p, ch.c));
+    let h0 = (height(t[0]) + height(t[1]) + height(t[2])) / 3.0;
+    let (mut low, mut high) = (h0, h0);
+    // The sphere's extreme points along ±n, unless one is the pole (outside every bounded
+    // chart triangle).
+    let ns = dot(n, ch.s);
+    for sign in [1.0, -1.0] {
+        if sign * ns < 1.0 - 1e-12 {
+            let b = ch.project(add(ch.c, scale(n, sign * ch.r)));
+            let inside = (0..3).all(|k| {
+                let (p, q) = (z[k], z[(k + 1) % 3]);
+                (q[0] - p[0]) * (b[1] - p[1]) - (q[1] - p[1]) * (b[0] - p[0]) >= 0.0
+            });
+            if inside {
+                low = low.min(sign * ch.r);
+                high = high.max(sign * ch.r);
+            }
+        }
+    }
+    // On edge z0 + τ·w: n·u = (2 z·m + (|z|² − 1)·ns) / (|z|² + 1), m = (n·e1, n·e2).
+    let m = [dot(n, ch.e1), dot(n, ch.e2)];
+    for k in 0..3 {
+        let (z0, z1) = (z[k], z[(k + 1) % 3]);
+        let w = [z1[0] - z0[0], z1[1] - z0[1]];
+        let q0 = z0[0] * z0[0] + z0[1] * z0[1];
+        let q1 = 2.0 * (z0[0] * w[0] + z0[1] * w[1]);
+        let q2 = w[0] * w[0] + w[1] * w[1];
+        let wm = w[0] * m[0] + w[1] * m[1];
+        let g = ns - (z0[0] * m[0] + z0[1] * m[1]);
+        // d/dτ (n·u) = 0  ⇔  a2·τ² + a1·τ + a0 = 0.
+        let (a2, a1, a0) = (-q2 * wm, 2.0 * q2 * g, wm * (q0 + 1.0) + q1 * g);
+        let mut roots = [f64::NAN; 2];
+        if a2 == 0.0 {
+            if a1 != 0.0 {
+                roots[0] = -a0 / a1;
+            }
+        } else {
+            let disc = a1 * a1 - 4.0 * a2 * a0;
+            if disc >= 0.0 {
+                let q = -0.5 * (a1 + disc.sqrt().copysign(a1));
+                roots[0] = q / a2;
+                if q != 0.0 {
+                    roots[1] = a0 / q;
+                }
+            }
+        }
+        for tau in roots {
+            if tau > 0.0 && tau < 1.0 {
+                let x = height(ch.lift([z0[0] + tau * w[0], z0[1] + tau * w[1]]));
+                low = low.min(x);
+                high = high.max(x);
+            }
+        }
+    }
+    if h0 > 0.0 {
+        h0 - low
+    } else {
+        (h0 - low).max(high - h0)
+    }
+}
+
 /// Mesh one spherical face.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn mesh_sphere(
@@ -145,10 +240,11 @@ pub(crate) fn mesh_sphere(
     let mut cdt = FaceCdt::new(&chart, pos, sides, &loops).map_err(|f| fail(f, &chord_edge))?;
     let slack = tol * (1.0 + 1e-9);
     let left = cdt.refine(
-        |t, s| {
+        |t, s, z| {
             (s[0] & s[1] & s[2]) != 0
                 || sphere_deviation(centre, r, t) > slack
                 || max_edge.is_some_and(|m| longest_edge(t) > m)
+                || off_plane(&ch, t, z) > slack
         },
         |z| ch.lift(z),
         60,
@@ -175,4 +271,79 @@ pub(crate) fn mesh_sphere(
         interior: cdt.pos[nb..].to_vec(),
         tris,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Chart positions of `t`, reordered so that the chart triangle is counter-clockwise.
+    fn ccw(ch: &Chart, mut t: [P; 3]) -> ([P; 3], [[f64; 2]; 3]) {
+        let mut z = t.map(|p| ch.project(p));
+        let o = (z[1][0] - z[0][0]) * (z[2][1] - z[0][1]) - (z[1][1] - z[0][1]) * (z[2][0] - z[0][0]);
+        if o < 0.0 {
+            t.swap(1, 2);
+            z.swap(1, 2);
+        }
+        (t, z)
+    }
+
+    fn on_sphere(c: P, r: f64, axis: P, theta: f64, phi: f64) -> P {
+        // A point at angle `theta` from `axis`, azimuth `phi`.
+        let a = if axis[0].abs() < 0.6 {
+            [1.0, 0.0, 0.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
+        let e1 = scale(cross(a, axis), 1.0 / norm(cross(a, axis)));
+        let e2 = cross(axis, e1);
+        let (st, ct) = theta.sin_cos();
+        let (sp, cp) = phi.sin_cos();
+        add(
+            c,
+            scale(
+                add(scale(axis, ct), scale(add(scale(e1, cp), scale(e2, sp)), st)),
+                r,
+            ),
+        )
+    }
+
+    #[test]
+    fn a_triangle_across_a_window_around_the_pole_stands_for_the_ball() {
+        let (c, r) = ([1.0, 2.0, 3.0], 0.5);
+        let s = [0.0, 0.6, 0.8];
+        let ch = Chart::new(c, r, s);
+        let t = [0.0, 2.1, 4.2].map(|phi| on_sphere(c, r, s, 0.01, phi));
+        let (t, z) = ccw(&ch, t);
+        assert!(sphere_deviation(c, r, &t) < 1e-4 * r);
+        let off = off_plane(&ch, &t, &z);
+        assert!(off > 1.9 * r, "{off}");
+    }
+
+    #[test]
+    fn small_well_shaped_triangles_are_within_their_deviation() {
+        let (c, r) = ([0.3, -0.2, 0.1], 2.0);
+        let s = [0.0, 0.0, 1.0];
+        let ch = Chart::new(c, r, s);
+        for (k, axis) in [
+            [0.0, 0.0, -1.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 0.8, 0.6],
+            [0.6, 0.0, 0.8],
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            for size in [0.3, 0.05, 1e-3] {
+                let t = [0.0, 2.0, 4.3].map(|phi| on_sphere(c, r, axis, size, phi + k as f64));
+                let (t, z) = ccw(&ch, t);
+                let dev = sphere_deviation(c, r, &t);
+                let off = off_plane(&ch, &t, &z);
+                assert!(
+                    off <= dev * (1.0 + 1e-9) + 1e-15,
+                    "axis {axis:?} size {size}: {off} > {dev}"
+                );
+            }
+        }
+    }
 }

@@ -98,7 +98,7 @@ fn random_overlapping_scenes() {
     let mut done = 0;
     for seed in 1..=6u64 {
         let sc = random_scene(25, seed, 1e-3, 0.14e-3);
-        // 1e-6 m ≈ 0.7 % of the mean radius (see docs/stl.md, known issues, for coarser ones).
+        // 1e-6 m ≈ 0.7 % of the mean radius (coarser: tests/tiny_window.rs).
         let mut out = OutputSet::new();
         match foamexport_stl::StlExporter.export(
             &sc,
