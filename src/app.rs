@@ -134,6 +134,14 @@ pub fn run(args: &RunArgs) -> anyhow::Result<Status> {
             report.time(&stage, || run_external(name, program, &scene, &args.output))?;
         }
     }
+    // The statistics figure, from the report so far; committed with the other outputs.
+    if passed && args.plots {
+        let t_plots = std::time::Instant::now();
+        let svg = crate::plots::render(&scene, &report).context("plotting the statistics")?;
+        let path = output_path(&args.output, crate::plots::SUFFIX);
+        outputs.push(PendingFile::from_bytes(&path, svg.as_bytes())?);
+        report.record_time("plots", t_plots.elapsed().as_secs_f64());
+    }
     report.record_time("total", t_total.elapsed().as_secs_f64());
     report.set(
         "outputs",

@@ -141,6 +141,13 @@ pub struct RunArgs {
     /// .geo: also mesh the script with gmsh (on PATH) and compare meshed and exact volumes.
     #[arg(long)]
     pub check_mesh: bool,
+    /// Also write PREFIX_stats.svg: four histograms of the sample — bubble diameter (µm; with
+    /// the requested normal/lognormal law drawn over it as N·Δd·pdf when generated from one),
+    /// contact overlap δ/R̄ (dimensionless, R̄ the pair's mean radius), coordination number
+    /// (contacts per bubble) and window equivalent radius √(area/π) (µm) — each with its mean
+    /// marked.
+    #[arg(long)]
+    pub plots: bool,
     /// No summary or progress on stderr.
     #[arg(short, long)]
     pub quiet: bool,

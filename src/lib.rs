@@ -15,6 +15,7 @@ pub mod external;
 pub mod generate;
 pub mod generator;
 pub mod measures;
+pub mod plots;
 pub mod registry;
 pub mod report;
 pub mod summary;
