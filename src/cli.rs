@@ -114,9 +114,14 @@ pub struct RunArgs {
     /// STL: write binary STL (stl_io) instead of ASCII with named patches.
     #[arg(long)]
     pub stl_binary: bool,
-    /// STL engine: `default` (tessellate the exact B-rep) or `manifold`.
+    /// STL engine: `default` (tessellate the exact B-rep) or `manifold` (Boolean union of
+    /// polyhedral spheres and their periodic images with the box, manifold-rust).
     #[arg(long)]
     pub stl_engine: Option<String>,
+    /// STL, manifold engine: segments per great circle of each polyhedral sphere (a multiple
+    /// of 4, 8–1024; default 32).
+    #[arg(long)]
+    pub stl_segments: Option<String>,
     /// Length unit of STL/STEP files: `m` (default), `mm` or `um`.
     #[arg(long)]
     pub units: Option<String>,
@@ -162,6 +167,7 @@ impl RunArgs {
         }
         let named = [
             ("stl-engine", &self.stl_engine),
+            ("stl-segments", &self.stl_segments),
             ("units", &self.units),
             ("closed-pores", &self.closed_pores),
             ("step-mode", &self.step_mode),

@@ -239,7 +239,8 @@ fn bad_input_is_a_clear_error_and_writes_nothing() {
         ("units", "furlong"),
         ("closed-pores", "maybe"),
         ("max-edge", "-1"),
-        ("stl-engine", "manifold"),
+        ("stl-engine", "blender"),
+        ("stl-segments", "2"),
     ] {
         let mut out = OutputSet::new();
         let e = ex
