@@ -488,7 +488,8 @@ fn converged(e: &Eval, o: &MinOptions) -> bool {
     e.max_net_force <= o.abs_tol || (e.contacts > 0 && e.max_net_force <= o.rel_tol * e.mean_force)
 }
 
-fn apply_blocks(blocks: &[[f64; 6]], v: &[f64], out: &mut [f64]) {
+/// out = B v for per-bubble symmetric 3×3 blocks B (xx, xy, xz, yy, yz, zz).
+pub(super) fn apply_blocks(blocks: &[[f64; 6]], v: &[f64], out: &mut [f64]) {
     for ((b, x), y) in blocks.iter().zip(v.chunks_exact(3)).zip(out.chunks_exact_mut(3)) {
         y[0] = b[0] * x[0] + b[1] * x[1] + b[2] * x[2];
         y[1] = b[1] * x[0] + b[3] * x[1] + b[4] * x[2];
@@ -506,7 +507,8 @@ fn dot_seq(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+/// a·b, in the fixed chunk order described at [`PAR_MIN_LEN`].
+pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
     if a.len() < PAR_MIN_LEN {
         return dot_seq(a, b);
     }

@@ -13,7 +13,7 @@
 //!
 //! Everything is summed in a fixed order, so results do not depend on the thread count.
 
-use super::minimise::{MinOptions, MinResult, System};
+use super::minimise::{apply_blocks, dot, MinOptions, MinResult, System};
 
 /// CG products per Newton step at most (hitting it is counted in [`CgStats::capped`]).
 const MAX_CG: usize = 2000;
@@ -116,18 +116,6 @@ impl Hessian {
 
     pub fn is_empty(&self) -> bool {
         self.blocks.is_empty()
-    }
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-fn apply_blocks(blocks: &[[f64; 6]], v: &[f64], out: &mut [f64]) {
-    for ((b, x), y) in blocks.iter().zip(v.chunks_exact(3)).zip(out.chunks_exact_mut(3)) {
-        y[0] = b[0] * x[0] + b[1] * x[1] + b[2] * x[2];
-        y[1] = b[1] * x[0] + b[3] * x[1] + b[4] * x[2];
-        y[2] = b[2] * x[0] + b[4] * x[1] + b[5] * x[2];
     }
 }
 
