@@ -126,15 +126,23 @@ fn our_volume(o: &[foamexport_api::CheckOutcome], file: &Path) -> f64 {
 }
 
 fn accept_scene(scene: &foamexport_api::Scene, tol: f64, name: &str) {
+    accept_scene_with(scene, tol, name, &[]);
+}
+
+/// Both files, ASCII in µm and binary in mm, with the engine options `engine`.
+fn accept_scene_with(scene: &foamexport_api::Scene, tol: f64, name: &str, engine: &[(&str, &str)]) {
     let has_admesh = require("admesh", tool_available("admesh", &["--version"]));
     let has_trimesh = require("trimesh", tool_available("python3", &["-c", "import trimesh"]));
     let dir = tempfile::tempdir().unwrap();
     // ASCII in µm (trimesh merges vertices at 1e-8 file units), and binary in mm.
-    let (f, s, o) = export(scene, &opts(tol, &[("units", "um")]), dir.path(), name);
+    let with = |more: &[(&'static str, &'static str)]| -> Vec<(&str, &str)> {
+        more.iter().chain(engine.iter()).cloned().collect()
+    };
+    let (f, s, o) = export(scene, &opts(tol, &with(&[("units", "um")])), dir.path(), name);
     assert!(o.iter().all(|x| x.passed));
     let (bf, bs, bo) = export(
         scene,
-        &opts(tol, &[("units", "mm"), ("stl-binary", "true")]),
+        &opts(tol, &with(&[("units", "mm"), ("stl-binary", "true")])),
         dir.path(),
         &format!("{name}_bin"),
     );
@@ -172,4 +180,23 @@ fn svpgen_fixture_accepted() {
         .unwrap()
         .scene;
     accept_scene(&sc, 3e-6, "svp");
+}
+
+#[test]
+fn manifold_engine_small_scene_accepted_by_admesh_and_trimesh() {
+    accept_scene_with(&small_scene(), 2.5e-7, "msmall", &[("stl-engine", "manifold")]);
+}
+
+#[test]
+fn manifold_engine_svpgen_fixture_accepted() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/svpgen/0_sphin.txt");
+    let sc = foamexport_text::svpgen::read_svpgen(&path, &ReadOptions::default())
+        .unwrap()
+        .scene;
+    accept_scene_with(
+        &sc,
+        3e-6,
+        "msvp",
+        &[("stl-engine", "manifold"), ("stl-segments", "48")],
+    );
 }
