@@ -16,6 +16,7 @@ pub mod newton_cg;
 pub mod order;
 pub mod params;
 pub mod placement;
+pub mod system;
 #[cfg(test)]
 mod tests;
 

@@ -13,7 +13,7 @@
 //!
 //! Everything is summed in a fixed order, so results do not depend on the thread count.
 
-use super::minimise::{apply_blocks, dot, MinOptions, MinResult, System};
+use super::minimise::{apply_blocks, dot, line_search, MinOptions, MinResult, System};
 
 /// CG products per Newton step at most (hitting it is counted in [`CgStats::capped`]).
 const MAX_CG: usize = 2000;
@@ -218,35 +218,7 @@ pub fn newton_cg(sys: &mut System, o: &MinOptions, stats: &mut CgStats) -> MinRe
             }
             gd = dot(g.as_flattened(), &step);
         }
-        let dm = step
-            .chunks_exact(3)
-            .map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-            .fold(0.0, f64::max)
-            .sqrt();
-        let mut alpha = if dm > o.max_step { o.max_step / dm } else { 1.0 };
-        x0.clone_from(&sys.pos);
-        let e0 = ev.energy;
-        let noise = 1e-13 * e0.abs() + 1e-300;
-        let mut accepted = None;
-        for _ in 0..40 {
-            for (x, (a, dv)) in sys.pos.iter_mut().zip(x0.iter().zip(step.chunks_exact(3))) {
-                for k in 0..3 {
-                    x[k] = a[k] + alpha * dv[k];
-                }
-            }
-            let e1 = sys.evaluate(&mut gn);
-            if e1.energy <= e0 + 1e-4 * alpha * gd + noise {
-                accepted = Some(e1);
-                break;
-            }
-            let denom = 2.0 * (e1.energy - e0 - gd * alpha);
-            let a_new = if denom > 0.0 {
-                -gd * alpha * alpha / denom
-            } else {
-                0.5 * alpha
-            };
-            alpha = a_new.clamp(0.1 * alpha, 0.5 * alpha);
-        }
+        let accepted = line_search(sys, &mut x0, &step, gd, ev.energy, o.max_step, &mut gn);
         match accepted {
             Some(e1) => {
                 std::mem::swap(&mut g, &mut gn);
