@@ -1,8 +1,9 @@
 //! `--plots`: the binary writes `PREFIX_stats.svg` (four histogram panels) with the run's
 //! other outputs, through a temporary file, and only when asked.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+use common::*;
+use std::path::Path;
 
 /// The panel titles `src/plots.rs` draws (`foamexport::plots::PANEL_TITLES`).
 const TITLES: [&str; 4] = [
@@ -11,35 +12,6 @@ const TITLES: [&str; 4] = [
     "Coordination number",
     "Window equivalent radius",
 ];
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_foamexport"))
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn run_in(dir: &Path, args: &[&str]) -> Output {
-    bin()
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .expect("spawn foamexport")
-}
-
-fn files_in(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
-        .collect();
-    v.sort();
-    v
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).to_string()
-}
 
 /// A tiny well-formedness check: one SVG document with the four panels.
 fn assert_stats_svg(path: &Path) -> String {
