@@ -360,14 +360,7 @@ impl Exporter for StlExporter {
             (&ft, fp.temp_path()),
             (&st, sp.temp_path()),
         )?;
-        if let Some(bad) = outcomes.iter().find(|o| !o.passed) {
-            return Err(PluginError::CheckFailed(format!(
-                "{}: {}: {}",
-                bad.name,
-                bad.file.display(),
-                bad.message
-            )));
-        }
+        refuse_failed(&outcomes)?;
         out.push(fp);
         out.push(sp);
         Ok(outcomes)
@@ -532,17 +525,23 @@ fn export_manifold(
     let fp = PendingFile::write_with(&ft, |w| write_nodes(w, &p.fluid, s))?;
     let sp = PendingFile::write_with(&st, |w| write_nodes(w, &p.solid, s))?;
     let outcomes = check_manifold(scene, s, &p, exact, (&ft, fp.temp_path()), (&st, sp.temp_path()))?;
-    if let Some(bad) = outcomes.iter().find(|o| !o.passed) {
-        return Err(PluginError::CheckFailed(format!(
+    refuse_failed(&outcomes)?;
+    out.push(fp);
+    out.push(sp);
+    Ok(outcomes)
+}
+
+/// The export is refused (nothing committed) if any check failed: the first failure, named.
+fn refuse_failed(outcomes: &[CheckOutcome]) -> Result<(), PluginError> {
+    match outcomes.iter().find(|o| !o.passed) {
+        Some(bad) => Err(PluginError::CheckFailed(format!(
             "{}: {}: {}",
             bad.name,
             bad.file.display(),
             bad.message
-        )));
+        ))),
+        None => Ok(()),
     }
-    out.push(fp);
-    out.push(sp);
-    Ok(outcomes)
 }
 
 fn not_applicable(o: CheckOutcome, why: &str) -> CheckOutcome {
