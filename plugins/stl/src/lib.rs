@@ -399,16 +399,7 @@ fn check_written(
         || check::memory::region_stl(&class, &class_pos, &p.solid, s.binary),
     );
     lap("in-memory meshes");
-    // The written bytes must decode to exactly these meshes.
-    let verify = |x: &Path, t: &Path, m: &check::StlMesh| {
-        std::fs::read(t)
-            .map_err(|e| e.to_string())
-            .and_then(|b| check::memory::verify_bytes(&b, m))
-            .map_err(|e| PluginError::CheckFailed(format!("{}: does not read back: {e}", x.display())))
-    };
-    let (vf, vs) = rayon::join(|| verify(fluid.0, fluid.1, &mf), || verify(solid.0, solid.1, &ms));
-    vf?;
-    vs?;
+    verify_written(fluid, solid, &mf, &ms)?;
     lap("bytes verified");
     let (mut ff, mut fs) = rayon::join(|| check::figures(&mf, false), || check::figures(&ms, false));
     lap("topology");
@@ -531,6 +522,25 @@ fn export_manifold(
     Ok(outcomes)
 }
 
+/// The written bytes (staged files `(target, temp)`) must decode to exactly the in-memory
+/// meshes `mf`, `ms`; both files are read in parallel.
+fn verify_written(
+    fluid: (&Path, &Path),
+    solid: (&Path, &Path),
+    mf: &check::StlMesh,
+    ms: &check::StlMesh,
+) -> Result<(), PluginError> {
+    let verify = |x: &Path, t: &Path, m: &check::StlMesh| {
+        std::fs::read(t)
+            .map_err(|e| e.to_string())
+            .and_then(|b| check::memory::verify_bytes(&b, m))
+            .map_err(|e| PluginError::CheckFailed(format!("{}: does not read back: {e}", x.display())))
+    };
+    let (vf, vs) = rayon::join(|| verify(fluid.0, fluid.1, mf), || verify(solid.0, solid.1, ms));
+    vf?;
+    vs
+}
+
 /// The export is refused (nothing committed) if any check failed: the first failure, named.
 fn refuse_failed(outcomes: &[CheckOutcome]) -> Result<(), PluginError> {
     match outcomes.iter().find(|o| !o.passed) {
@@ -575,15 +585,7 @@ fn check_manifold(
         check::memory::region_stl(&class, &class_pos, &r.mesh, s.binary)
     };
     let (mf, ms) = rayon::join(|| decoded(&p.fluid), || decoded(&p.solid));
-    let verify = |x: &Path, t: &Path, m: &check::StlMesh| {
-        std::fs::read(t)
-            .map_err(|e| e.to_string())
-            .and_then(|b| check::memory::verify_bytes(&b, m))
-            .map_err(|e| PluginError::CheckFailed(format!("{}: does not read back: {e}", x.display())))
-    };
-    let (vf, vs) = rayon::join(|| verify(fluid.0, fluid.1, &mf), || verify(solid.0, solid.1, &ms));
-    vf?;
-    vs?;
+    verify_written(fluid, solid, &mf, &ms)?;
     let (ff, fs) = rayon::join(|| check::figures(&mf, true), || check::figures(&ms, true));
     let b = scene.periodic_box;
     let mut lo = [0.0; 3];
