@@ -452,34 +452,23 @@ fn draw_panel(area: &Area<'_>, p: &Panel) -> anyhow::Result<()> {
     }
 
     let gap = 0.5 * (1.0 - p.bar_fraction) * p.bin_width;
-    let bars = p
+    // Corners of the non-empty bars, drawn twice: filled, then outlined.
+    let corners: Vec<[(f64, f64); 2]> = p
         .counts
         .iter()
         .enumerate()
         .filter(|(_, &c)| c > 0)
         .map(|(k, &c)| {
             let a = p.lo + k as f64 * p.bin_width;
-            Rectangle::new(
-                [(a + gap, 0.0), (a + p.bin_width - gap, c as f64)],
-                BAR.mix(0.75).filled(),
-            )
-        });
+            [(a + gap, 0.0), (a + p.bin_width - gap, c as f64)]
+        })
+        .collect();
+    let bars = corners.iter().map(|&c| Rectangle::new(c, BAR.mix(0.75).filled()));
     chart
         .draw_series(bars)?
         .label(p.y_label)
         .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], BAR.mix(0.75).filled()));
-    let outlines = p
-        .counts
-        .iter()
-        .enumerate()
-        .filter(|(_, &c)| c > 0)
-        .map(|(k, &c)| {
-            let a = p.lo + k as f64 * p.bin_width;
-            Rectangle::new(
-                [(a + gap, 0.0), (a + p.bin_width - gap, c as f64)],
-                BAR.stroke_width(1),
-            )
-        });
+    let outlines = corners.iter().map(|&c| Rectangle::new(c, BAR.stroke_width(1)));
     chart.draw_series(outlines)?;
     if let Some(curve) = &p.curve {
         chart
