@@ -173,6 +173,16 @@ pub fn pair_scaled(delta: f64, rbar: f64, mut l_of_t: impl FnMut(f64) -> f64) ->
     }
     let t = delta / (4.0 * rbar);
     if t >= T_MAX {
+        return pair_scaled_with_t(delta, rbar, t, 1.0);
+    }
+    pair_scaled_with_t(delta, rbar, t, l_of_t(t))
+}
+
+/// [`pair_scaled`] from t = δ/(4R̄) and L(t) already computed (any L for t ≥ 1/e, where the
+/// extension applies): for callers that evaluate L for many pairs in one batch. `delta > 0`.
+#[inline]
+pub fn pair_scaled_with_t(delta: f64, rbar: f64, t: f64, l: f64) -> (f64, f64) {
+    if t >= T_MAX {
         let dmax = 4.0 * rbar * T_MAX;
         let fmax = dmax; // L = 1 at the end
         let umax = 4.0 * rbar * rbar * T_MAX * T_MAX; // x = 1/e, 2L − 1 = 1
@@ -182,7 +192,6 @@ pub fn pair_scaled(delta: f64, rbar: f64, mut l_of_t: impl FnMut(f64) -> f64) ->
             umax + fmax * s + 0.5 * EXTENSION_SLOPE * s * s,
         );
     }
-    let l = l_of_t(t);
     let x = t / l; // = e^{−L} since t = L e^{−L}
     (delta / l, 4.0 * rbar * rbar * x * x * (2.0 * l - 1.0))
 }

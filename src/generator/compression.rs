@@ -3,16 +3,18 @@
 //! Protocol (scaled units, sum-volume fraction φ = Σ(4/3)πr³ / L³):
 //! 0. Below jamming (φ = `pre_fraction`), the overlaps of the affinely shrunk placement are
 //!    removed with harmonic soft spheres.
-//! 1. One affine jump to φ = min(`jump_fraction`, target) (default: straight to φ = target,
-//!    the first size at which the union can reach the target), then steps of `step` up to
-//!    φ = target if the jump stopped short, each relaxed loosely (max|ΣF| ≤
+//! 1. One affine jump to φ = min(`jump_fraction`, target) (default: straight to φ = target +
+//!    [`FIRST_OVERSHOOT`], where the relaxed union is expected to reach the target), then
+//!    steps of `step` up to φ = target if the jump stopped short, each relaxed loosely (max|ΣF| ≤
 //!    `step_rel_tol`·mean contact force). A loose state above the force cap is an error (the
 //!    cap would be exceeded at the target as well). At φ = target the union porosity is still
 //!    below the target, since overlaps only remove volume.
 //! 2. [`search_edge`]: secant steps in φ with continuation: each trial rescales the last
 //!    relaxed state and relaxes it tightly (≤ `final_rel_tol`, L-BFGS then Newton–CG), until
-//!    |porosity − target| ≤ tol. The first trial does the rearrangement of a ~2 % compression;
-//!    the later ones move φ by ~1e-4, an elastic response that Newton settles in a few steps.
+//!    |porosity − target| ≤ tol. The first trial finishes the rearrangement that the loose
+//!    relaxation left (it moves φ by ~1e-4 after the default jump; by ~2 % if the jump
+//!    stopped at φ = target); the later ones are elastic responses that Newton settles in a
+//!    few steps.
 //!    Measured against the former protocol (one more loose step to bracket the target, then
 //!    false position with each trial restarted from the larger box's state; N = 4 000, seeds
 //!    1–3): 4.4 / 9.0 / 15.1 s → 3.5 / 5.9 / 6.6 s. Restarted trials fell into different
@@ -26,6 +28,14 @@ use std::time::Instant;
 
 /// Below this sum fraction a packing is never jammed: relax only the overlaps away.
 pub const JAMMING_GUARD: f64 = 0.6;
+
+/// φ − target of the relaxed packing whose union porosity is the target, measured for the
+/// paper's recipe at porosity 0.80 (N = 400–4 000, seeds 1–6: 0.0162–0.0170). The first
+/// jump goes there. Measured against jumping to φ = target (loose relaxation there, then the
+/// search's first trial 2 % denser; N = 4 000, seeds 1–6): 3 099 → 1 941 force evaluations
+/// on average, 2.5 s instead of 4.0 s; the loose state at φ = target rearranged once and
+/// then again after the 2 % compression of the first trial.
+pub const FIRST_OVERSHOOT: f64 = 0.0167;
 
 /// Knobs of the compression (defaults chosen by measurement; see the module docs).
 #[derive(Debug, Clone, Copy, serde::Serialize)]
@@ -46,6 +56,11 @@ pub struct CompressionOptions {
     pub tight_minimiser: Minimiser,
     /// Block-Jacobi preconditioning of L-BFGS.
     pub precondition: bool,
+    /// When the jump goes straight to the target above jamming: jump to φ = target + this
+    /// instead, where the relaxed union porosity is expected to reach the target, so that
+    /// the rearrangement after the jump happens once, at the size the search starts from
+    /// (0: jump to φ = target, as the stepped protocol does).
+    pub first_overshoot: f64,
 }
 
 impl Default for CompressionOptions {
@@ -68,6 +83,7 @@ impl Default for CompressionOptions {
             // reached 1e-3 (bisection stage 1.0–10.8 s → 0.8–4.1 s).
             tight_minimiser: Minimiser::NewtonCg,
             precondition: true,
+            first_overshoot: FIRST_OVERSHOOT,
         }
     }
 }
@@ -226,10 +242,15 @@ pub fn compress(
             minimiser_iterations: rep.minimiser_iterations,
         });
     }
-    // Stage 1: compress to sum fraction min(jump_fraction, target) in one jump, then in steps
-    // of `step` up to φ = target, each relaxed loosely. At φ = target the union porosity is
-    // still below the target (overlaps only remove volume), so this never overshoots.
-    let first = opts.jump_fraction.min(target);
+    // Stage 1: compress to sum fraction min(jump_fraction, target) in one jump (to target +
+    // first_overshoot by default), then in steps of `step` up to φ = target, each relaxed
+    // loosely. Up to φ = target the union porosity is still below the target (overlaps only
+    // remove volume); the default jump goes past it to where the target is expected.
+    let first = if opts.first_overshoot > 0.0 && opts.jump_fraction >= target && target > JAMMING_GUARD {
+        target + opts.first_overshoot
+    } else {
+        opts.jump_fraction.min(target)
+    };
     let mut relaxed_at_target = false;
     while phi < target {
         if rep.compression_steps >= opts.max_steps {

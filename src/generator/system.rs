@@ -9,7 +9,7 @@
 //! buffers are added in range order, so results are bit-identical for any number of threads.
 
 use crate::contact::cells::periodic_pairs;
-use crate::contact::law::{log_factor_unchecked, pair_scaled, EXTENSION_SLOPE};
+use crate::contact::law::{log_factor_unchecked, pair_scaled_with_t, EXTENSION_SLOPE, T_MAX};
 use crate::contact::ContactSolver;
 use rayon::prelude::*;
 
@@ -31,6 +31,18 @@ pub(super) struct Slot {
     pub(super) ratio: f64,
     /// dF/dδ (scaled).
     pub(super) k: f64,
+}
+
+/// An overlapping pair of one evaluation: its index in the range, centre-to-centre vector,
+/// distance, overlap δ, t = δ/4R̄ and L(t) (+∞ until computed, and beyond the law's end).
+#[derive(Debug, Clone, Copy)]
+struct Near {
+    pair: u32,
+    d: [f64; 3],
+    dist: f64,
+    delta: f64,
+    t: f64,
+    l: f64,
 }
 
 /// Outcome of one energy/gradient evaluation.
@@ -82,6 +94,8 @@ pub struct System {
     /// Per-range force (and block) buffers of [`System::evaluate`], PARTS × N each.
     part_grad: Vec<[f64; 3]>,
     part_blocks: Vec<[f64; 6]>,
+    /// Per-range lists of overlapping pairs (reused between evaluations).
+    near: Vec<Vec<Near>>,
     ref_pos: Vec<[f64; 3]>,
     /// Verlet-list rebuilds so far.
     pub rebuilds: usize,
@@ -98,7 +112,13 @@ const PAR_MIN_PAIRS: usize = 4096;
 const PARTS: usize = 4;
 
 /// One pair range of [`System::evaluate`]: its index, force and block buffers, and slots.
-type PartJob<'a> = (usize, ((&'a mut [[f64; 3]], &'a mut [[f64; 6]]), &'a mut [Slot]));
+type PartJob<'a> = (
+    usize,
+    (
+        ((&'a mut [[f64; 3]], &'a mut [[f64; 6]]), &'a mut [Slot]),
+        &'a mut Vec<Near>,
+    ),
+);
 
 /// Partial sums of one range of pair slots.
 #[derive(Debug, Clone, Copy, Default)]
@@ -125,6 +145,7 @@ impl System {
             slots: Vec::new(),
             part_grad: Vec::new(),
             part_blocks: Vec::new(),
+            near: vec![Vec::new(); PARTS],
             ref_pos: Vec::new(),
             rebuilds: 0,
             evaluations: 0,
@@ -240,58 +261,86 @@ impl System {
         let pos = &self.pos;
         let solver = self.solver;
         let harmonic = self.potential == Potential::Harmonic;
-        let one = |p: &Pair, s: &mut Slot| {
-            let a = pos[p.i as usize];
-            let b = pos[p.j as usize];
-            let d = [
-                b[0] + p.off[0] - a[0],
-                b[1] + p.off[1] - a[1],
-                b[2] + p.off[2] - a[2],
-            ];
-            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            if d2 >= p.rsum * p.rsum {
+        // Pass 1 of a range: the geometry of every pair; the slots of pairs that do not
+        // overlap are cleared, the overlapping ones are listed in `near` (in pair order).
+        let geometry = |ps: &[Pair], ss: &mut [Slot], near: &mut Vec<Near>| {
+            near.clear();
+            for (idx, (p, s)) in ps.iter().zip(ss.iter_mut()).enumerate() {
+                let a = pos[p.i as usize];
+                let b = pos[p.j as usize];
+                let d = [
+                    b[0] + p.off[0] - a[0],
+                    b[1] + p.off[1] - a[1],
+                    b[2] + p.off[2] - a[2],
+                ];
+                let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
                 *s = Slot::default();
+                if d2 >= p.rsum * p.rsum {
+                    continue;
+                }
+                let dist = d2.sqrt();
+                let delta = p.rsum - dist;
+                if delta <= 0.0 {
+                    continue; // rounding at touch: no force, no energy
+                }
+                near.push(Near {
+                    pair: idx as u32,
+                    d,
+                    dist,
+                    delta,
+                    t: delta / (4.0 * p.rbar),
+                    l: f64::INFINITY,
+                });
+            }
+        };
+        // Pass 2: L(t) of every overlapping pair, in a loop of independent evaluations (the
+        // rational approximations of W₋₁ are long dependency chains; interleaved with the
+        // geometry and the scatter they ran at a quarter of their throughput, measured).
+        let log_factors = |near: &mut [Near]| {
+            if harmonic {
                 return;
             }
-            let dist = d2.sqrt();
-            let delta = p.rsum - dist;
+            for q in near.iter_mut() {
+                if q.t < T_MAX {
+                    q.l = match solver {
+                        ContactSolver::ClosedForm => log_factor_unchecked(q.t),
+                        _ => solver
+                            .log_factor(q.t)
+                            .unwrap_or_else(|_| log_factor_unchecked(q.t)),
+                    };
+                }
+            }
+        };
+        // Pass 3: force, energy and stiffness of one overlapping pair.
+        let slot_of = |p: &Pair, q: &Near| -> Slot {
+            let inv_dist = |f: f64| if q.dist > 0.0 { f / q.dist } else { 0.0 };
             if harmonic {
-                let inv = if dist > 0.0 { delta / dist } else { 0.0 };
-                *s = Slot {
-                    fv: [d[0] * inv, d[1] * inv, d[2] * inv],
-                    f: delta,
-                    u: 0.5 * delta * delta,
+                let inv = inv_dist(q.delta);
+                return Slot {
+                    fv: [q.d[0] * inv, q.d[1] * inv, q.d[2] * inv],
+                    f: q.delta,
+                    u: 0.5 * q.delta * q.delta,
                     ratio: 0.0,
                     k: 1.0,
                 };
-                return;
             }
-            let mut lf = f64::INFINITY;
-            let (f, u) = match solver {
-                ContactSolver::ClosedForm => pair_scaled(delta, p.rbar, |t| {
-                    lf = log_factor_unchecked(t);
-                    lf
-                }),
-                _ => pair_scaled(delta, p.rbar, |t| {
-                    lf = solver.log_factor(t).unwrap_or_else(|_| log_factor_unchecked(t));
-                    lf
-                }),
-            };
+            let (f, u) = pair_scaled_with_t(q.delta, p.rbar, q.t, q.l);
+            let lf = q.l;
             let k = if lf.is_infinite() {
-                EXTENSION_SLOPE // beyond the law's end (or δ→0, where f = 0 anyway)
+                EXTENSION_SLOPE // beyond the law's end
             } else if lf > 1.0 {
                 (1.0 / (lf - 1.0)).min(EXTENSION_SLOPE)
             } else {
                 EXTENSION_SLOPE
             };
-            let inv = if dist > 0.0 { f / dist } else { 0.0 };
-            *s = Slot {
-                fv: [d[0] * inv, d[1] * inv, d[2] * inv],
+            let inv = inv_dist(f);
+            Slot {
+                fv: [q.d[0] * inv, q.d[1] * inv, q.d[2] * inv],
                 f,
                 u,
                 ratio: f / p.rbar,
                 k,
-            };
+            }
         };
         // The pairs are split into PARTS fixed contiguous ranges; each range evaluates its
         // slots in order and scatters its forces (and preconditioner blocks) into its own
@@ -309,15 +358,19 @@ impl System {
         if self.part_blocks.len() != PARTS * n {
             self.part_blocks = vec![[0.0; 6]; PARTS * n];
         }
-        let run = |(k, ((gs, bs), ss)): PartJob| -> Partial {
+        let run = |(k, (((gs, bs), ss), near)): PartJob| -> Partial {
             let mut acc = Partial::default();
             gs.iter_mut().for_each(|g| *g = [0.0; 3]);
             if want_blocks {
                 bs.iter_mut().for_each(|b| *b = [0.0; 6]);
             }
             let ps = &self.pairs[bounds[k]..bounds[k + 1]];
-            for (p, s) in ps.iter().zip(ss.iter_mut()) {
-                one(p, s);
+            geometry(ps, ss, near);
+            log_factors(near);
+            for q in near.iter() {
+                let p = &ps[q.pair as usize];
+                let s = slot_of(p, q);
+                ss[q.pair as usize] = s;
                 if s.f == 0.0 && s.u == 0.0 {
                     continue;
                 }
@@ -366,6 +419,7 @@ impl System {
             .chunks_mut(n.max(1))
             .zip(self.part_blocks.chunks_mut(n.max(1)))
             .zip(slot_parts)
+            .zip(self.near.iter_mut())
             .enumerate();
         let partials: Vec<Partial> = if m >= PAR_MIN_PAIRS {
             jobs.collect::<Vec<_>>().into_par_iter().map(run).collect()

@@ -23,6 +23,9 @@ fn bench() {
     if let Some(v) = env("BENCH_JUMP") {
         o.jump_fraction = v;
     }
+    if let Some(v) = env("BENCH_OVERSHOOT") {
+        o.first_overshoot = v;
+    }
     if let Some(v) = env("BENCH_STEP") {
         o.step = v;
     }
