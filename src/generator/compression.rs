@@ -302,7 +302,14 @@ pub fn compress(
         // The pre-stage (or the placement) ended exactly at φ = target: relax it loosely.
         relax(sys, opts, opts.step_rel_tol, abs_loose, &mut rep);
     }
-    let mut p = measure(sys, &mut rep)?;
+    // At φ ≤ target the loose state's porosity is a valid lower bracket (union ≤ sum); past
+    // the target it is not (its porosity is below that of the relaxed state at the same
+    // size, measured: by up to 3e-3 at N = 50), so the search starts by relaxing it there.
+    let start = if phi <= target {
+        Some(measure(sys, &mut rep)?)
+    } else {
+        None
+    };
     search_edge(
         sys,
         target,
@@ -311,7 +318,7 @@ pub fn compress(
         opts,
         scale_m,
         phi,
-        &mut p,
+        start,
         &mut measure,
         &mut rep,
         progress,
@@ -328,7 +335,10 @@ const INITIAL_SLOPE: f64 = 0.78;
 /// change of ~1e-4 in φ from the second trial on, an elastic response without
 /// rearrangements) and relaxes it tightly, so porosity(φ) is smooth along the search and
 /// Newton converges in a few steps. Once the target is bracketed a secant point outside the
-/// bracket is replaced by its midpoint.
+/// bracket is replaced by its midpoint. `start`: the porosity of the starting state if it is
+/// a valid bracket end (φ ≤ target); `None` makes the first trial relax it where it is. A
+/// bracket narrower than 0.1·tol without a hit means porosity jumped across the target (a
+/// rearrangement): its stale end is dropped and the search follows the current branch.
 #[allow(clippy::too_many_arguments)]
 fn search_edge(
     sys: &mut System,
@@ -338,7 +348,7 @@ fn search_edge(
     opts: &CompressionOptions,
     scale_m: f64,
     mut phi: f64,
-    p: &mut f64,
+    start: Option<f64>,
     measure: &mut dyn FnMut(&System, &mut CompressionReport) -> Result<f64, GenerateError>,
     rep: &mut CompressionReport,
     progress: &mut dyn FnMut(Progress),
@@ -352,22 +362,40 @@ fn search_edge(
     let edge_at = |phi: f64| (vsum / phi).cbrt();
     let mut prev: Option<(f64, f64)> = None;
     // Bracket: largest φ measured below the target, smallest above it.
-    let mut below: Option<f64> = (*p < target).then_some(phi);
-    let mut above: Option<f64> = (*p > target).then_some(phi);
+    let mut below: Option<f64> = start.filter(|&p| p < target).map(|_| phi);
+    let mut above: Option<f64> = start.filter(|&p| p > target).map(|_| phi);
+    // Porosity of the last relaxed trial (NaN: the start was not measured).
+    let mut p_last = start.unwrap_or(f64::NAN);
+    let p = &mut p_last;
     for k in 0..opts.max_bisections {
         rep.bisection_iterations = k + 1;
         let slope = match prev {
             Some((phi0, p0)) if (phi - phi0).abs() > 1e-12 => ((*p - p0) / (phi - phi0)).clamp(0.3, 1.5),
             _ => INITIAL_SLOPE,
         };
-        let mut next = phi + ((target - *p) / slope).clamp(-0.05, 0.05);
+        let mut next = if p.is_nan() {
+            phi // first relax the unmeasured start where it is
+        } else {
+            phi + ((target - *p) / slope).clamp(-0.05, 0.05)
+        };
         if let (Some(a), Some(b)) = (below, above) {
             let (lo, hi) = (a.min(b), a.max(b));
-            if !(next > lo && next < hi) {
+            if hi - lo <= 0.1 * tol {
+                // The bracket is too narrow for the relaxed porosity to cross the target
+                // smoothly (slope ~0.8): it jumps, a rearrangement moved the search to another
+                // branch of states (measured: N = 200, 2 seeds in 600; the branch after the
+                // jump crosses the target a little lower). Keep the latest end, drop the
+                // stale one, and follow the secant on the current branch.
+                if below == Some(phi) {
+                    above = None;
+                } else {
+                    below = None;
+                }
+            } else if !(next > lo && next < hi) {
                 next = 0.5 * (lo + hi);
             }
         }
-        prev = Some((phi, *p));
+        prev = (!p.is_nan()).then_some((phi, *p));
         sys.rescale(edge_at(next));
         phi = next;
         let r = relax(sys, opts, opts.final_rel_tol, 1e-13, rep);

@@ -162,8 +162,13 @@ pub struct Generated {
     pub report: GenerationReport,
 }
 
-/// Unbalanced force bound of the returned scene.
+/// Unbalanced force bound of the returned scene: max |ΣF| / mean contact force.
 pub const FINAL_UNBALANCED_MAX: f64 = 1e-6;
+
+/// A returned scene whose largest net force on a bubble is below this fraction of 2πσ·R_mean
+/// is in equilibrium whatever its relative unbalance (an unjammed packing whose few contacts
+/// carry forces at the rounding level of the positions).
+pub const FINAL_NET_FORCE_FLOOR: f64 = 1e-9;
 
 /// The scene of `sys` in metres, bubbles back in the order before the internal Z-order
 /// (`order[k]` = original index of internal bubble k).
@@ -294,7 +299,12 @@ pub fn generate_with(
             final_state: true,
         });
     }
-    if stats.unbalanced_force > FINAL_UNBALANCED_MAX {
+    // Below jamming the equilibrium has (next to) no load: contacts left at the rounding
+    // level of the positions (measured at porosity 0.65: one contact with δ/R̄ ~ 4e-13) make
+    // the relative figure 1 while every net force is ~1e-14 of the force unit.
+    let net_force_max = stats.unbalanced_force * stats.mean_force_n;
+    let force_unit = 2.0 * std::f64::consts::PI * params.surface_tension * r_mean;
+    if stats.unbalanced_force > FINAL_UNBALANCED_MAX && net_force_max > FINAL_NET_FORCE_FLOOR * force_unit {
         return Err(GenerateError::NotInEquilibrium {
             unbalanced: stats.unbalanced_force,
             bound: FINAL_UNBALANCED_MAX,

@@ -331,3 +331,32 @@ fn eval_timing() {
         );
     }
 }
+
+/// Seeds whose porosity search met a jump of the relaxed porosity across the target (a
+/// rearrangement after a trial: at N = 200 seed 591 the state relaxed at φ = 0.8167 had
+/// porosity 0.79847, the one after a 0.2 % denser trial 0.80164, and back at φ = 0.8167
+/// 0.80013). With the stale bracket kept, false position converged onto a size where no
+/// trial could hit the target and stopped at its iteration bound.
+#[test]
+fn porosity_jumps_across_the_target_are_followed() {
+    for (n, seed) in [(200, 591), (50, 162), (50, 552), (200, 103)] {
+        let p = small(n, seed);
+        let g = run(&p).unwrap_or_else(|e| panic!("N {n} seed {seed}: {e}"));
+        check_scene(&g, &p);
+    }
+}
+
+/// Below jamming (porosity 0.65) a few contacts may be left at the rounding level of the
+/// positions (δ/R̄ ~ 1e-13): the relative unbalance is then ~1 while every net force is
+/// ~1e-14 of 2πσR; such a scene is in equilibrium, not an error.
+#[test]
+fn unjammed_targets_are_in_equilibrium() {
+    for seed in [8, 85, 88] {
+        let p = GeneratorParams {
+            porosity: 0.65,
+            ..small(100, seed)
+        };
+        let g = run(&p).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        assert!((g.report.final_porosity - 0.65).abs() <= p.porosity_tol);
+    }
+}
