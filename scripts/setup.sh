@@ -17,3 +17,8 @@ python3 -c 'import OCP, gmsh' 2>/dev/null || pip install --quiet cadquery-ocp gm
 command -v admesh >/dev/null 2>&1 || { export DEBIAN_FRONTEND=noninteractive; apt-get update -q && apt-get install -y -q admesh; }
 python3 -c 'import trimesh' 2>/dev/null || pip install --quiet trimesh
 python3 -c 'import numpy' 2>/dev/null || pip install --quiet numpy
+# Sweep workflow tests (tests/sweep.rs, docs/sweeps.md): Snakemake, pinned (8.30.0 runs on CPython 3.11).
+[ "$(snakemake --version 2>/dev/null)" = "8.30.0" ] || python3 -m pip install --quiet 'snakemake==8.30.0'
+# OpenFOAM case exporter acceptance (tests/openfoam.rs, docs/openfoam.md): Debian's openfoam
+# (v1912, binaries in /usr/bin, environment in /usr/share/openfoam/etc/bashrc).
+command -v simpleFoam >/dev/null 2>&1 || [ -d /usr/lib/openfoam ] || { export DEBIAN_FRONTEND=noninteractive; apt-get update -q && apt-get install -y -q openfoam; }

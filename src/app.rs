@@ -142,6 +142,14 @@ pub fn run(args: &RunArgs) -> anyhow::Result<Status> {
         outputs.push(PendingFile::from_bytes(&path, svg.as_bytes())?);
         report.record_time("plots", t_plots.elapsed().as_secs_f64());
     }
+    // The mid-box slices, exact from the spheres; committed with the other outputs.
+    if passed && args.preview {
+        let t_preview = std::time::Instant::now();
+        let svg = crate::preview::render(&scene, Some(measures.porosity)).context("drawing the preview")?;
+        let path = output_path(&args.output, crate::preview::SUFFIX);
+        outputs.push(PendingFile::from_bytes(&path, svg.as_bytes())?);
+        report.record_time("preview", t_preview.elapsed().as_secs_f64());
+    }
     report.record_time("total", t_total.elapsed().as_secs_f64());
     report.set(
         "outputs",
@@ -233,4 +241,21 @@ fn validate_prefix(prefix: &Path) -> Result<(), PluginError> {
         ));
     }
     Ok(())
+}
+
+/// `foamexport permeability CASE`: read a finished OpenFOAM case, print the summary, write
+/// `--json`; exit 0 if the flow converged with K > 0 and periodic coupled points, else 1.
+pub fn permeability(case: &Path, json: Option<&Path>, converged_below: f64) -> anyhow::Result<Status> {
+    let criteria = foamexport_openfoam::permeability::Criteria {
+        rel_change: converged_below,
+    };
+    let r = foamexport_openfoam::permeability::read_case(case, &criteria).map_err(PluginError::from)?;
+    println!("{}", r.summary());
+    if let Some(path) = json {
+        let text = serde_json::to_string_pretty(&r)? + "\n";
+        let f = PendingFile::from_bytes(path, text.as_bytes())?;
+        f.commit()?;
+    }
+    let ok = r.converged && r.coupled_points_match && r.permeability_m2 > 0.0;
+    Ok(if ok { 0 } else { 1 })
 }

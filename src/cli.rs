@@ -44,6 +44,65 @@ pub enum Command {
         #[arg(last = true)]
         job_args: Vec<String>,
     },
+    /// Plan a sweep over bubble counts × porosities × seeds: writes DIR/plan.json, plan.tsv,
+    /// a Snakefile and a Slurm array script; runs nothing (`docs/sweeps.md`).
+    Sweep {
+        /// Bubble counts N, comma-separated, e.g. `100,200,400`.
+        #[arg(short = 'n', long = "count", value_delimiter = ',', required = true)]
+        counts: Vec<usize>,
+        /// Target porosities (dimensionless, each in (0, 1)), comma-separated.
+        #[arg(long = "porosity", value_delimiter = ',', default_values_t = [0.80])]
+        porosities: Vec<f64>,
+        /// Replicates per (N, porosity): an inclusive range `1..10`, a list `1,2,5`, or a mix.
+        /// Each job's generator seed is derived from (N, porosity, replicate).
+        #[arg(long, default_value = "1..10")]
+        seeds: String,
+        /// Output formats of every job (repeat or comma-separate; default txt).
+        #[arg(long = "format", value_delimiter = ',', action = clap::ArgAction::Append)]
+        formats: Vec<String>,
+        /// The binary the jobs run, as recorded in the plan.
+        #[arg(long, default_value = "foamexport")]
+        foamexport_bin: String,
+        /// The sweep directory (created if missing).
+        #[arg(short = 'o', long = "output", value_name = "DIR")]
+        dir: PathBuf,
+        /// No summary on stderr.
+        #[arg(short, long)]
+        quiet: bool,
+        /// Arguments for every job (after `--`), e.g. `-- --iv-factor 4 --plots`.
+        #[arg(last = true)]
+        job_args: Vec<String>,
+    },
+    /// Read a finished OpenFOAM case (`--format openfoam`, then `./Allrun`) and report its
+    /// permeability K (m²), meshed vs exact porosity, Re and convergence (`docs/openfoam.md`).
+    Permeability {
+        /// The case directory (`PREFIX_openfoam`).
+        case: PathBuf,
+        /// Also write the figures as JSON to FILE.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Largest relative change of the Darcy velocity over the last iterations for
+        /// "converged".
+        #[arg(long, default_value_t = 1e-4)]
+        converged_below: f64,
+    },
+    /// Mean ± standard deviation per (N, porosity target) of every `*.report.json` below the
+    /// given paths: PREFIX.csv, PREFIX.md and PREFIX_ssa_vs_n.svg (`docs/sweeps.md`).
+    Summarize {
+        /// Directories (searched recursively) or report files.
+        #[arg(required = true)]
+        paths: Vec<PathBuf>,
+        /// Output prefix.
+        #[arg(short = 'o', long = "output", default_value = "summary")]
+        output: PathBuf,
+        /// Threshold on the SSA's seed-to-seed spread std/mean (a fraction; 0.02 = 2 %): the
+        /// Markdown names the N from which every group stays below it.
+        #[arg(long, default_value_t = crate::summarize::DEFAULT_SPREAD_TARGET)]
+        spread_target: f64,
+        /// No summary or warnings on stderr.
+        #[arg(short, long)]
+        quiet: bool,
+    },
 }
 
 /// The main job: make (or read) a scene, measure it, export it, check every output.
@@ -137,6 +196,16 @@ pub struct RunArgs {
     /// STEP: which bodies to write: `fluid`, `solid` or `both` (default).
     #[arg(long)]
     pub step_body: Option<String>,
+    /// OpenFOAM: background cells across the mean bubble diameter (default 16: the meshed
+    /// porosity within 2 % of exact).
+    #[arg(long)]
+    pub cfd_cells_per_diameter: Option<f64>,
+    /// OpenFOAM: body force per unit mass along +x driving the flow, m/s² (default 0.05).
+    #[arg(long)]
+    pub cfd_body_force: Option<f64>,
+    /// OpenFOAM: largest number of SIMPLE iterations (default 3000).
+    #[arg(long)]
+    pub cfd_iterations: Option<usize>,
     /// .geo: `step` (merge the exact STEP, default) or `occ` (OpenCASCADE primitives + BooleanFragments).
     #[arg(long)]
     pub geo_mode: Option<String>,
@@ -153,6 +222,11 @@ pub struct RunArgs {
     /// marked.
     #[arg(long)]
     pub plots: bool,
+    /// Also write PREFIX_preview.svg: three orthogonal slices through the middle of the box
+    /// (x = Lx/2, y = Ly/2, z = Lz/2), computed exactly from the spheres and their periodic
+    /// images, showing the solid (foam skeleton) and the bubbles, with a scale bar.
+    #[arg(long)]
+    pub preview: bool,
     /// No summary or progress on stderr.
     #[arg(short, long)]
     pub quiet: bool,
@@ -181,6 +255,15 @@ impl RunArgs {
         }
         if self.check_mesh {
             m.insert("check-mesh".to_string(), "true".to_string());
+        }
+        if let Some(c) = self.cfd_cells_per_diameter {
+            m.insert("cfd-cells-per-diameter".to_string(), c.to_string());
+        }
+        if let Some(f) = self.cfd_body_force {
+            m.insert("cfd-body-force".to_string(), format!("{f:e}"));
+        }
+        if let Some(n) = self.cfd_iterations {
+            m.insert("cfd-iterations".to_string(), n.to_string());
         }
         if let Some(h) = self.mesh_size {
             m.insert("mesh-size".to_string(), format!("{h:e}"));

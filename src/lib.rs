@@ -4,7 +4,8 @@
 //! (distribution, placement, contact law, compression) → exact measures
 //! (`foamexport-measure`) → exporters (one plugin crate each) → checks. The CLI side:
 //! [`cli`] (arguments) → [`app`] (the job) → [`registry`] / [`external`] (plugins) →
-//! [`report`] and [`summary`].
+//! [`report`] and [`summary`]. Sweeps: [`sweep`] (the plan, for Snakemake or Slurm) and
+//! [`summarize`] (statistics of the runs' reports).
 
 pub mod app;
 pub mod bench;
@@ -15,10 +16,14 @@ pub mod external;
 pub mod generate;
 pub mod generator;
 pub mod measures;
+pub mod pairwise;
 pub mod plots;
+pub mod preview;
 pub mod registry;
 pub mod report;
+pub mod summarize;
 pub mod summary;
+pub mod sweep;
 
 use foamexport_api::PluginError;
 
@@ -34,6 +39,12 @@ pub fn exit_code(e: &anyhow::Error) -> i32 {
         }
         if let Some(g) = cause.downcast_ref::<generator::GenerateError>() {
             return generate_exit_code(g);
+        }
+        if let Some(e) = cause.downcast_ref::<sweep::SweepError>() {
+            return e.exit_code();
+        }
+        if let Some(e) = cause.downcast_ref::<summarize::SummarizeError>() {
+            return e.exit_code();
         }
     }
     1

@@ -19,6 +19,46 @@ fn main() -> ExitCode {
             json,
             job_args,
         }) => foamexport::bench::run(counts, (*runs).max(1), job_args, json.as_ref()),
+        Some(Command::Sweep {
+            counts,
+            porosities,
+            seeds,
+            formats,
+            foamexport_bin,
+            dir,
+            quiet,
+            job_args,
+        }) => {
+            let request = foamexport::sweep::SweepRequest {
+                counts: counts.clone(),
+                porosities: porosities.clone(),
+                seeds: seeds.clone(),
+                formats: formats.clone(),
+                foamexport_bin: foamexport_bin.clone(),
+                job_args: job_args.clone(),
+            };
+            foamexport::sweep::write(&request, dir)
+                .map(|plan| {
+                    if !*quiet {
+                        foamexport::sweep::print_next_steps(&plan, dir);
+                    }
+                    0
+                })
+                .map_err(anyhow::Error::from)
+        }
+        Some(Command::Summarize {
+            paths,
+            output,
+            spread_target,
+            quiet,
+        }) => foamexport::summarize::run(paths, output, *spread_target, *quiet)
+            .map(|_| 0)
+            .map_err(anyhow::Error::from),
+        Some(Command::Permeability {
+            case,
+            json,
+            converged_below,
+        }) => foamexport::app::permeability(case, json.as_deref(), *converged_below),
         None => foamexport::app::run(&cli.run),
     };
     match result {

@@ -98,6 +98,29 @@ pub fn render(scene: &Scene, report: &Report) -> anyhow::Result<String> {
     Ok(svg)
 }
 
+/// The data [`render`] draws, as CSV: one row per bin of each panel,
+/// `panel,unit,bin_lo,bin_hi,count,panel_mean` (bin edges and mean in the panel's unit: µm
+/// for diameters and window radii, dimensionless for δ/R̄ and coordination). For the study
+/// in `docs/accuracy.md`, which publishes the numbers behind each figure.
+pub fn histograms_csv(scene: &Scene, report: &Report) -> anyhow::Result<String> {
+    let contacts = contacts_view(scene, report)?;
+    let panels = [
+        (diameter_panel(scene, report), "um"),
+        (overlap_panel(&contacts), "1"),
+        (coordination_panel(&contacts), "1"),
+        (window_panel(report), "um"),
+    ];
+    let mut out = String::from("panel,unit,bin_lo,bin_hi,count,panel_mean\n");
+    for ((p, unit), title) in panels.iter().zip(PANEL_TITLES) {
+        let mean = p.mean.as_ref().map(|m| m.0).unwrap_or(f64::NAN);
+        for (k, c) in p.counts.iter().enumerate() {
+            let lo = p.lo + k as f64 * p.bin_width;
+            out.push_str(&format!("{title},{unit},{lo},{},{c},{mean}\n", lo + p.bin_width));
+        }
+    }
+    Ok(out)
+}
+
 /// The histogram of the scene's diameters (µm), with the generator's law when it had one.
 fn diameter_panel(scene: &Scene, report: &Report) -> Panel {
     let d: Vec<f64> = scene.spheres.iter().map(|s| 2.0 * s.radius * 1e6).collect();

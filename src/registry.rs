@@ -35,6 +35,7 @@ impl Registry {
         r.add(foamexport_stl::exporters(), foamexport_stl::readers());
         r.add(foamexport_step::exporters(), foamexport_step::readers());
         r.add(foamexport_geo::exporters(), foamexport_geo::readers());
+        r.add(foamexport_openfoam::exporters(), foamexport_openfoam::readers());
         r
     }
 

@@ -268,6 +268,64 @@ pub fn mesh_pair_manifold(scene: &Scene, segments: u32) -> Result<ManifoldPair, 
     })
 }
 
+/// The fluid surface *not* clipped by the box (for snappyHexMesh, `foamexport-openfoam`): the
+/// boundary of the union of every scene sphere and every periodic image whose ball properly
+/// meets the box ([`instance_balls`]), as volume-corrected polyhedral spheres with `segments`
+/// (see the module doc). Nodes in metres; every triangle is in patch 0 (`interface`),
+/// oriented outwards from the bubbles. Returns the mesh and the number of balls unioned.
+pub fn unclipped_union(scene: &Scene, segments: u32) -> Result<(RegionNodes, usize), StlError> {
+    scene.validate().map_err(StlError::BadScene)?;
+    if scene.spheres.is_empty() {
+        return Err(StlError::BadScene(
+            "the scene has no spheres: nothing to export".into(),
+        ));
+    }
+    let (unit, k, _) = unit_sphere(segments);
+    let balls = instance_balls(scene);
+    let leaves: Vec<CsgNode> = balls
+        .iter()
+        .map(|&(c, r)| {
+            let s = unit
+                .scale(Vec3::new(r * k, r * k, r * k))
+                .translate(Vec3::new(c[0], c[1], c[2]));
+            CsgNode::leaf(s.into_impl())
+        })
+        .collect();
+    let union = Manifold::from_impl(CsgNode::op_n(OpType::Add, leaves).evaluate());
+    if union.status() != MfError::NoError {
+        return Err(StlError::BadScene(format!(
+            "manifold engine: union of {} spheres failed ({:?})",
+            balls.len(),
+            union.status()
+        )));
+    }
+    let g = union.get_mesh_gl64(-1);
+    let np = (g.num_prop as usize).max(3);
+    let nodes: Vec<P> = g
+        .vert_properties
+        .chunks_exact(np)
+        .map(|v| [v[0], v[1], v[2]])
+        .collect();
+    if nodes.len() > u32::MAX as usize {
+        return Err(StlError::TooLarge(nodes.len()));
+    }
+    let tris: Vec<(Patch, [u32; 3])> = g
+        .tri_verts
+        .chunks_exact(3)
+        .map(|t| (0, [t[0] as u32, t[1] as u32, t[2] as u32]))
+        .collect();
+    if tris.is_empty() {
+        return Err(StlError::BadScene("manifold engine: the union is empty".into()));
+    }
+    Ok((
+        RegionNodes {
+            nodes,
+            mesh: RegionMesh { tris },
+        },
+        balls.len(),
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -280,6 +338,32 @@ mod tests {
             let e = parse_segments(Some(v)).unwrap_err().to_string();
             assert!(e.contains("stl-segments"), "{v}: {e}");
         }
+    }
+
+    #[test]
+    fn unclipped_union_keeps_the_parts_outside_the_box() {
+        use foamexport_api::{PeriodicBox, Provenance, Sphere};
+        // One ball at a corner: 8 instances; the unclipped union reaches outside [0, 1]³ and
+        // its volume is 8 whole balls (they do not overlap), not one ball.
+        let scene = Scene {
+            periodic_box: PeriodicBox::cube(1.0),
+            spheres: vec![Sphere {
+                centre: [0.1, 0.1, 0.1],
+                radius: 0.2,
+            }],
+            provenance: Provenance::default(),
+        };
+        let (m, n) = unclipped_union(&scene, 32).unwrap();
+        assert_eq!(n, 8);
+        let lo = m.nodes.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
+        assert!(lo < -0.09, "{lo}");
+        let mut v = 0.0;
+        for (_, t) in &m.mesh.tris {
+            let [a, b, c] = t.map(|i| m.nodes[i as usize]);
+            v += dot(a, cross(b, c)) / 6.0;
+        }
+        let ball = 4.0 / 3.0 * std::f64::consts::PI * 0.2f64.powi(3);
+        assert!((v / (8.0 * ball) - 1.0).abs() < 1e-9, "{v}");
     }
 
     #[test]

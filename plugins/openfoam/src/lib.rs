@@ -1,0 +1,436 @@
+//! # foamexport-openfoam
+//!
+//! `--format openfoam` writes `PREFIX_openfoam/`, a periodic OpenFOAM case (Debian's v1912
+//! and newer): the fluid surface for snappyHexMesh, a cyclic background mesh on `[0, L]³`,
+//! simpleFoam (laminar) driven by a uniform body force, and `Allrun`/`Allclean`
+//! (`docs/openfoam.md`). [`permeability`] reads the finished case back (`foamexport
+//! permeability CASE`).
+//!
+//! **Units.** Inside this crate and in `foamexport.json`, SI metres (m/s², m²/s, m²). *In the
+//! case* every length is in **millimetres** (the STL, blockMeshDict, locationInMesh), so
+//! velocities are mm/s, ν is mm²/s and the body force mm/s²: snappyHexMesh's absolute
+//! tolerances (`minVol`) assume mm-sized cells.
+//!
+//! **Options** (`ExportOptions::extra`):
+//! * `cfd-cells-per-diameter`: background cells across the mean bubble diameter (default 16, the
+//!   coarsest measured to mesh the porosity within 2 %: −3.5 % at 10, −2.1 % at 14, −1.7 % at 16);
+//! * `cfd-body-force`: body force per unit mass along +x, m/s² (default 0.05);
+//! * `cfd-nu`: kinematic viscosity, m²/s (default 1e-6, water); `cfd-rho`: density, kg/m³
+//!   (default 1000; only used to report μ);
+//! * `cfd-iterations`: SIMPLE iterations at most (default 3000);
+//! * `stl-segments`: circular segments of each polyhedral sphere of the surface (default 32).
+
+pub mod dicts;
+pub mod location;
+pub mod permeability;
+
+use foamexport_api::{CheckOutcome, ExportOptions, Exporter, OutputSet, PluginError, Reader, Scene, Sphere};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Errors of the OpenFOAM exporter and of the permeability reader.
+#[derive(Debug, thiserror::Error)]
+pub enum FoamError {
+    /// A bad option value.
+    #[error("openfoam: option {name} = {value:?}: {message}")]
+    BadOption {
+        /// Option name.
+        name: String,
+        /// Its value.
+        value: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The scene cannot be exported.
+    #[error("openfoam: {0}")]
+    BadScene(String),
+    /// An I/O error on a path.
+    #[error("openfoam: {path}: {source}")]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A finished case could not be read or is incomplete.
+    #[error("openfoam case {case}: {message}")]
+    Case {
+        /// The case directory.
+        case: PathBuf,
+        /// What is missing or wrong.
+        message: String,
+    },
+}
+
+impl From<FoamError> for PluginError {
+    fn from(e: FoamError) -> Self {
+        match e {
+            FoamError::Io { path, source } => PluginError::Io { path, source },
+            other => PluginError::BadInput(other.to_string()),
+        }
+    }
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> FoamError + '_ {
+    move |source| FoamError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Resolved settings (SI).
+#[derive(Debug, Clone)]
+pub struct Settings {
+    /// Background cells per mean diameter.
+    pub cells_per_diameter: f64,
+    /// Body force per unit mass along +x, m/s².
+    pub body_force: f64,
+    /// Kinematic viscosity, m²/s.
+    pub nu: f64,
+    /// Density, kg/m³.
+    pub rho: f64,
+    /// Largest number of SIMPLE iterations.
+    pub iterations: usize,
+    /// Segments of the polyhedral spheres.
+    pub segments: u32,
+}
+
+fn positive(
+    extra: &BTreeMap<String, String>,
+    name: &str,
+    default: f64,
+    what: &str,
+) -> Result<f64, FoamError> {
+    match extra.get(name) {
+        None => Ok(default),
+        Some(v) => match v.trim().parse::<f64>() {
+            Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+            _ => Err(FoamError::BadOption {
+                name: name.into(),
+                value: v.clone(),
+                message: format!("must be a positive number ({what})"),
+            }),
+        },
+    }
+}
+
+/// Resolve the options.
+pub fn settings(options: &ExportOptions) -> Result<Settings, FoamError> {
+    let x = &options.extra;
+    let cells_per_diameter = positive(
+        x,
+        "cfd-cells-per-diameter",
+        16.0,
+        "cells across the mean diameter",
+    )?;
+    if cells_per_diameter < 2.0 {
+        return Err(FoamError::BadOption {
+            name: "cfd-cells-per-diameter".into(),
+            value: cells_per_diameter.to_string(),
+            message: "must be at least 2 (a bubble needs cells inside it)".into(),
+        });
+    }
+    let iterations = positive(x, "cfd-iterations", 3000.0, "SIMPLE iterations")?;
+    let segments = foamexport_stl::manifold_engine::parse_segments(x.get("stl-segments").map(|s| s.as_str()))
+        .map_err(|e| FoamError::BadOption {
+            name: "stl-segments".into(),
+            value: x.get("stl-segments").cloned().unwrap_or_default(),
+            message: e.to_string(),
+        })?;
+    Ok(Settings {
+        cells_per_diameter,
+        body_force: positive(x, "cfd-body-force", 0.05, "m/s²")?,
+        nu: positive(x, "cfd-nu", 1e-6, "m²/s")?,
+        rho: positive(x, "cfd-rho", 1000.0, "kg/m³")?,
+        iterations: iterations.round() as usize,
+        segments,
+    })
+}
+
+/// `foamexport.json` in the case: what the exporter knew (SI metres), read back by
+/// [`permeability`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct CaseInfo {
+    /// Always `"mm"`: the length unit inside the case.
+    pub case_length_unit: String,
+    /// Metres per case length unit (1e-3).
+    pub case_unit_m: f64,
+    /// Box edges, m.
+    pub box_edges_m: [f64; 3],
+    /// Box origin of the scene, m (the case is translated to start at 0).
+    pub scene_origin_m: [f64; 3],
+    /// Exact porosity (union of the bubbles / box), from `foamexport-measure`.
+    pub porosity_exact: f64,
+    /// Circular segments of each polyhedral sphere of `fluid.stl` (volume-corrected radii:
+    /// a whole polyhedral ball has the exact ball volume).
+    pub stl_segments: u32,
+    /// Bubbles (primitives) and instances (with the periodic images reaching the box).
+    pub bubbles: usize,
+    /// Spheres in the surface (primitives + images that meet the box).
+    pub surface_instances: usize,
+    /// Mean bubble diameter, m (the length of the Reynolds number).
+    pub mean_diameter_m: f64,
+    /// Background cell counts along x, y, z.
+    pub background_cells: [usize; 3],
+    /// Background cell size along x, y, z, m.
+    pub cell_size_m: [f64; 3],
+    /// Requested cells per mean diameter.
+    pub cells_per_diameter: f64,
+    /// locationInMesh, m (in case coordinates: `[0, L]`).
+    pub location_in_mesh_m: [f64; 3],
+    /// Distance of locationInMesh from the nearest sphere surface, m.
+    pub location_clearance_m: f64,
+    /// Body force per unit mass along +x, m/s².
+    pub body_force_m_s2: f64,
+    /// Kinematic viscosity, m²/s.
+    pub nu_m2_s: f64,
+    /// Density, kg/m³.
+    pub rho_kg_m3: f64,
+    /// SIMPLE iterations at most.
+    pub iterations: usize,
+}
+
+/// The scene translated to the case box `[0, L]³` (metres).
+fn shifted(scene: &Scene) -> Scene {
+    let o = scene.periodic_box.origin;
+    let mut s = scene.clone();
+    s.periodic_box.origin = [0.0; 3];
+    s.spheres = scene
+        .spheres
+        .iter()
+        .map(|sp| Sphere {
+            centre: s
+                .periodic_box
+                .wrap([sp.centre[0] - o[0], sp.centre[1] - o[1], sp.centre[2] - o[2]]),
+            radius: sp.radius,
+        })
+        .collect();
+    s
+}
+
+/// Write the whole case into `dir` (which must exist and be empty). Returns what went into
+/// `foamexport.json`.
+pub fn write_case(scene: &Scene, s: &Settings, dir: &Path) -> Result<CaseInfo, FoamError> {
+    scene.validate().map_err(FoamError::BadScene)?;
+    if scene.spheres.is_empty() {
+        return Err(FoamError::BadScene("the scene has no spheres".into()));
+    }
+    let origin = scene.periodic_box.origin;
+    let scene = shifted(scene);
+    let exact = foamexport_measure::measure(&scene)
+        .map_err(|e| FoamError::BadScene(format!("exact measures: {e}")))?;
+    let edges = scene.periodic_box.edges;
+    let d_mean = 2.0 * scene.mean_radius();
+    let h_target = d_mean / s.cells_per_diameter;
+    let cells = edges.map(|l| ((l / h_target).round() as usize).max(2));
+    let h = [0, 1, 2].map(|a| edges[a] / cells[a] as f64);
+    let loc = location::choose(&scene, h).ok_or_else(|| {
+        FoamError::BadScene(format!(
+            "no point inside a bubble lies more than one background cell ({:.3e} m) from every sphere surface: raise cfd-cells-per-diameter",
+            h.iter().cloned().fold(0.0, f64::max)
+        ))
+    })?;
+    let (surface, instances) = foamexport_stl::manifold_engine::unclipped_union(&scene, s.segments)
+        .map_err(|e| FoamError::BadScene(format!("fluid surface: {e}")))?;
+
+    let mm = 1e3;
+    let g = dicts::CaseGeometry {
+        edges_mm: edges.map(|l| l * mm),
+        cells,
+        location_mm: loc.point.map(|x| x * mm),
+        nu_mm2_s: s.nu * mm * mm,
+        force_mm_s2: s.body_force * mm,
+        iterations: s.iterations,
+    };
+    for sub in ["0", "constant/triSurface", "system"] {
+        std::fs::create_dir_all(dir.join(sub)).map_err(io(&dir.join(sub)))?;
+    }
+    let stl = dir.join("constant/triSurface/fluid.stl");
+    {
+        let f = std::fs::File::create(&stl).map_err(io(&stl))?;
+        let mut w = std::io::BufWriter::new(f);
+        foamexport_stl::write::write_ascii(&mut w, &surface.nodes, &surface.mesh, mm).map_err(io(&stl))?;
+        use std::io::Write;
+        w.flush().map_err(io(&stl))?;
+    }
+    let files: Vec<(&str, String)> = vec![
+        ("system/blockMeshDict", dicts::block_mesh_dict(&g)),
+        (
+            "system/surfaceFeatureExtractDict",
+            dicts::surface_feature_extract_dict(),
+        ),
+        ("system/snappyHexMeshDict", dicts::snappy_hex_mesh_dict(&g)),
+        ("system/meshQualityDict", dicts::mesh_quality_dict()),
+        ("system/controlDict", dicts::control_dict(&g)),
+        ("system/fvSchemes", dicts::fv_schemes()),
+        ("system/fvSolution", dicts::fv_solution()),
+        ("system/decomposeParDict", dicts::decompose_par_dict(2)),
+        ("constant/transportProperties", dicts::transport_properties(&g)),
+        ("constant/turbulenceProperties", dicts::turbulence_properties()),
+        ("constant/fvOptions", dicts::fv_options(&g)),
+        ("0/U", dicts::field_u()),
+        ("0/p", dicts::field_p()),
+        ("Allrun", dicts::allrun()),
+        ("Allclean", dicts::allclean()),
+    ];
+    for (name, text) in files {
+        let p = dir.join(name);
+        std::fs::write(&p, text).map_err(io(&p))?;
+    }
+    #[cfg(unix)]
+    for name in ["Allrun", "Allclean"] {
+        use std::os::unix::fs::PermissionsExt;
+        let p = dir.join(name);
+        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).map_err(io(&p))?;
+    }
+    let info = CaseInfo {
+        case_length_unit: "mm".into(),
+        case_unit_m: 1e-3,
+        box_edges_m: edges,
+        scene_origin_m: origin,
+        porosity_exact: exact.porosity,
+        stl_segments: s.segments,
+        bubbles: scene.spheres.len(),
+        surface_instances: instances,
+        mean_diameter_m: d_mean,
+        background_cells: cells,
+        cell_size_m: h,
+        cells_per_diameter: s.cells_per_diameter,
+        location_in_mesh_m: loc.point,
+        location_clearance_m: loc.clearance,
+        body_force_m_s2: s.body_force,
+        nu_m2_s: s.nu,
+        rho_kg_m3: s.rho,
+        iterations: s.iterations,
+    };
+    let p = dir.join("foamexport.json");
+    let text = serde_json::to_string_pretty(&info).expect("serialisable");
+    std::fs::write(&p, text + "\n").map_err(io(&p))?;
+    Ok(info)
+}
+
+/// The case directory of an output prefix: `PREFIX_openfoam`.
+pub fn case_dir(prefix: &Path) -> PathBuf {
+    foamexport_api::plugin::output_path(prefix, "_openfoam")
+}
+
+/// Stage the case in a temporary directory beside `target`, then rename it into place
+/// (replacing a previous case only after the new one is complete).
+pub fn write_case_atomically(scene: &Scene, s: &Settings, target: &Path) -> Result<CaseInfo, FoamError> {
+    let parent = match target.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let tmp = tempfile::Builder::new()
+        .prefix(".foamexport-case-")
+        .suffix(".part")
+        .tempdir_in(&parent)
+        .map_err(io(&parent))?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(tmp.path(), std::fs::Permissions::from_mode(0o755))
+            .map_err(io(tmp.path()))?;
+    }
+    let info = write_case(scene, s, tmp.path())?;
+    let staged = tmp.keep();
+    if target.exists() {
+        let old = parent.join(format!(
+            ".foamexport-old-{}-{}",
+            std::process::id(),
+            target
+                .file_name()
+                .map(|n| n.to_string_lossy().to_string())
+                .unwrap_or_default()
+        ));
+        std::fs::rename(target, &old).map_err(io(target))?;
+        if let Err(e) = std::fs::rename(&staged, target) {
+            let _ = std::fs::rename(&old, target);
+            let _ = std::fs::remove_dir_all(&staged);
+            return Err(FoamError::Io {
+                path: target.to_path_buf(),
+                source: e,
+            });
+        }
+        let _ = std::fs::remove_dir_all(&old);
+    } else if let Err(e) = std::fs::rename(&staged, target) {
+        let _ = std::fs::remove_dir_all(&staged);
+        return Err(FoamError::Io {
+            path: target.to_path_buf(),
+            source: e,
+        });
+    }
+    Ok(info)
+}
+
+/// The OpenFOAM exporter.
+pub struct OpenFoamExporter;
+
+impl Exporter for OpenFoamExporter {
+    fn name(&self) -> &'static str {
+        "openfoam"
+    }
+
+    fn suffixes(&self) -> &'static [&'static str] {
+        &["_openfoam"]
+    }
+
+    /// Note: a case is a directory, which `OutputSet` (files only) cannot stage; it is staged
+    /// in a temporary directory beside the target and renamed into place here, i.e. before
+    /// the other outputs of the run are committed (`docs/openfoam.md`).
+    fn export(
+        &self,
+        scene: &Scene,
+        options: &ExportOptions,
+        prefix: &Path,
+        _out: &mut OutputSet,
+    ) -> Result<Vec<CheckOutcome>, PluginError> {
+        let s = settings(options)?;
+        let target = case_dir(prefix);
+        let info = write_case_atomically(scene, &s, &target)?;
+        let mut figures = BTreeMap::new();
+        figures.insert("porosity_exact".into(), info.porosity_exact);
+        figures.insert(
+            "background_cells".into(),
+            info.background_cells.iter().product::<usize>() as f64,
+        );
+        figures.insert("location_clearance_m".into(), info.location_clearance_m);
+        figures.insert("surface_instances".into(), info.surface_instances as f64);
+        Ok(vec![CheckOutcome {
+            name: "openfoam-case".into(),
+            file: target.clone(),
+            passed: true,
+            figures,
+            message: format!(
+                "case written (unit mm): background {}×{}×{} cells, locationInMesh {:.3} cells from the nearest sphere surface; run {}/Allrun then foamexport permeability {}",
+                info.background_cells[0],
+                info.background_cells[1],
+                info.background_cells[2],
+                info.location_clearance_m / info.cell_size_m.iter().cloned().fold(0.0, f64::max),
+                target.display(),
+                target.display()
+            ),
+        }])
+    }
+
+    fn check(&self, files: &[PathBuf], _options: &ExportOptions) -> Result<Vec<CheckOutcome>, PluginError> {
+        let mut out = Vec::new();
+        for f in files {
+            let r = permeability::read_case(f, &permeability::Criteria::default())?;
+            out.push(r.check_outcome(f));
+        }
+        Ok(out)
+    }
+}
+
+/// The exporters this crate provides.
+pub fn exporters() -> Vec<Box<dyn Exporter>> {
+    vec![Box::new(OpenFoamExporter)]
+}
+
+/// The readers this crate provides.
+pub fn readers() -> Vec<Box<dyn Reader>> {
+    Vec::new()
+}
