@@ -171,6 +171,14 @@ fn relax_with(
     r
 }
 
+/// Σ (4/3)πr³ over the bubbles (scaled units): the sum-volume fraction φ is this over L³.
+fn sphere_volume_sum(radii: &[f64]) -> f64 {
+    radii
+        .iter()
+        .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+        .sum()
+}
+
 /// Compress `sys` until its exact porosity is within `tol` of `target`.
 #[allow(clippy::too_many_arguments)]
 pub fn compress(
@@ -184,11 +192,7 @@ pub fn compress(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<CompressionReport, GenerateError> {
     let mut rep = CompressionReport::default();
-    let vsum: f64 = sys
-        .radii
-        .iter()
-        .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
-        .sum();
+    let vsum = sphere_volume_sum(&sys.radii);
     let frac = |edge: f64| vsum / edge.powi(3);
     let edge_at = |phi: f64| (vsum / phi).cbrt();
     let mut measure = |sys: &System, rep: &mut CompressionReport| {
@@ -354,11 +358,7 @@ fn search_edge(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<(), GenerateError> {
     let t_bis = Instant::now();
-    let vsum: f64 = sys
-        .radii
-        .iter()
-        .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
-        .sum();
+    let vsum = sphere_volume_sum(&sys.radii);
     let edge_at = |phi: f64| (vsum / phi).cbrt();
     let mut prev: Option<(f64, f64)> = None;
     // Bracket: largest φ measured below the target, smallest above it.
