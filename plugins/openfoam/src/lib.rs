@@ -22,6 +22,7 @@
 
 pub mod dicts;
 pub mod location;
+pub mod percolation;
 pub mod permeability;
 
 use foamexport_api::{CheckOutcome, ExportOptions, Exporter, OutputSet, PluginError, Reader, Scene, Sphere};
@@ -221,6 +222,15 @@ pub fn write_case(scene: &Scene, s: &Settings, dir: &Path) -> Result<CaseInfo, F
     let scene = shifted(scene);
     let exact = foamexport_measure::measure(&scene)
         .map_err(|e| FoamError::BadScene(format!("exact measures: {e}")))?;
+    // Before anything is meshed: the flow along x needs a chain of windows around the box.
+    if !percolation::percolates(scene.spheres.len(), &exact.windows, 0) {
+        return Err(FoamError::BadScene(format!(
+            "the fluid does not percolate along x: no chain of bubbles joined by windows wraps around the box in x ({} windows, {} clusters, {} of them open in some direction); the case would have no through-flow",
+            exact.windows.len(),
+            exact.clusters.count,
+            exact.clusters.open_components
+        )));
+    }
     let edges = scene.periodic_box.edges;
     let d_mean = 2.0 * scene.mean_radius();
     let h_target = d_mean / s.cells_per_diameter;
@@ -433,4 +443,38 @@ pub fn exporters() -> Vec<Box<dyn Exporter>> {
 /// The readers this crate provides.
 pub fn readers() -> Vec<Box<dyn Reader>> {
     Vec::new()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use foamexport_api::{PeriodicBox, Provenance, Sphere};
+
+    #[test]
+    fn a_fluid_that_does_not_percolate_in_x_is_refused_before_meshing() {
+        // A chain of overlapping bubbles along y only: windows, but no path around x.
+        let scene = Scene {
+            periodic_box: PeriodicBox::cube(1e-3),
+            spheres: (0..4)
+                .map(|k| Sphere {
+                    centre: [0.5e-3, 0.125e-3 + 0.25e-3 * k as f64, 0.5e-3],
+                    radius: 0.15e-3,
+                })
+                .collect(),
+            provenance: Provenance::default(),
+        };
+        let s = settings(&ExportOptions::default()).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("case");
+        let e = write_case_atomically(&scene, &s, &target)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("does not percolate along x"), "{e}");
+        assert!(!target.exists());
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            0,
+            "nothing left behind"
+        );
+    }
 }
