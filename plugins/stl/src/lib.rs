@@ -32,6 +32,7 @@ mod discretise;
 mod face_mesh;
 mod geom;
 pub mod manifold_engine;
+pub mod manifold_weld;
 mod periodic;
 mod plane_face;
 mod sphere_patch;
@@ -501,8 +502,10 @@ fn write_nodes(
     }
 }
 
-/// The manifold engine's export: mesh, stage both files with the default engine's writers,
-/// check, and hand them over for commit only when every check passed.
+/// The manifold engine's export: mesh, weld ([`manifold_weld`]), stage both files with the
+/// default engine's writers, check, and hand them over for commit only when every check
+/// passed. If the welded pair fails a check, the unwelded pair is staged instead, with the
+/// periodic and interface checks reported as not applicable and the weld's failure named.
 fn export_manifold(
     scene: &Scene,
     s: &Settings,
@@ -510,16 +513,56 @@ fn export_manifold(
     prefix: &Path,
     out: &mut OutputSet,
 ) -> Result<Vec<CheckOutcome>, PluginError> {
-    let p = manifold_engine::mesh_pair_manifold(scene, s.segments)?;
+    let raw = manifold_engine::mesh_pair_manifold(scene, s.segments)?;
+    let mut welded = raw.clone();
+    manifold_weld::weld_pair(&mut welded.fluid, &mut welded.solid, scene);
+    let (files, outcomes) = stage_manifold(scene, s, &welded, exact, prefix, None)?;
+    let (files, outcomes) = match outcomes.iter().find(|o| !o.passed) {
+        None => (files, outcomes),
+        Some(bad) => {
+            let why = format!(
+                "the weld of the two Booleans failed {} on {}",
+                bad.name,
+                bad.file.display()
+            );
+            drop(files);
+            stage_manifold(scene, s, &raw, exact, prefix, Some(&why))?
+        }
+    };
+    refuse_failed(&outcomes)?;
+    let [fp, sp] = files;
+    out.push(fp);
+    out.push(sp);
+    Ok(outcomes)
+}
+
+/// Stage the pair `p` and check it; `unwelded`: the reason the periodic and interface checks
+/// do not apply (the pair was not welded).
+fn stage_manifold(
+    scene: &Scene,
+    s: &Settings,
+    p: &manifold_engine::ManifoldPair,
+    exact: &foamexport_measure::UnionMeasures,
+    prefix: &Path,
+    unwelded: Option<&str>,
+) -> Result<([PendingFile; 2], Vec<CheckOutcome>), PluginError> {
     let ft = output_path(prefix, "_fluid.stl");
     let st = output_path(prefix, "_solid.stl");
     let fp = PendingFile::write_with(&ft, |w| write_nodes(w, &p.fluid, s))?;
     let sp = PendingFile::write_with(&st, |w| write_nodes(w, &p.solid, s))?;
-    let outcomes = check_manifold(scene, s, &p, exact, (&ft, fp.temp_path()), (&st, sp.temp_path()))?;
-    refuse_failed(&outcomes)?;
-    out.push(fp);
-    out.push(sp);
-    Ok(outcomes)
+    let mut outcomes = check_manifold(scene, s, p, exact, (&ft, fp.temp_path()), (&st, sp.temp_path()))?;
+    if let Some(why) = unwelded {
+        for o in outcomes.iter_mut() {
+            if (o.name == "stl-periodic" || o.name == "stl-interface") && !o.passed {
+                o.passed = true;
+                o.message = format!(
+                    "not applicable to this unwelded manifold-engine pair ({why}): {}",
+                    o.message
+                );
+            }
+        }
+    }
+    Ok(([fp, sp], outcomes))
 }
 
 /// The written bytes (staged files `(target, temp)`) must decode to exactly the in-memory
@@ -554,22 +597,10 @@ fn refuse_failed(outcomes: &[CheckOutcome]) -> Result<(), PluginError> {
     }
 }
 
-fn not_applicable(o: CheckOutcome, why: &str) -> CheckOutcome {
-    if o.passed {
-        return o;
-    }
-    CheckOutcome {
-        passed: true,
-        message: format!("not applicable to the manifold engine ({why}): {}", o.message),
-        ..o
-    }
-}
-
 /// Checks of the manifold engine's pair: closed oriented 2-manifold without
 /// self-intersections (per file), fluid + solid = box (1e-9 relative), each volume vs the
-/// exact one within the polyhedral bound of [`manifold_engine`]. Periodic congruence and the
-/// identical interface are run and, where they fail (they are properties of the exact
-/// engine's construction, not of independent booleans), reported as not applicable.
+/// exact one within the polyhedral bound of [`manifold_engine`], periodic congruence and the
+/// identical interface (which the engine's weld, [`manifold_weld`], establishes).
 fn check_manifold(
     scene: &Scene,
     s: &Settings,
@@ -595,23 +626,13 @@ fn check_manifold(
         lo[a] = if s.binary { (l * k) as f32 as f64 } else { l * k };
         hi[a] = if s.binary { (h * k) as f32 as f64 } else { h * k };
     }
-    let why_periodic = "opposite sides are cut and triangulated independently";
     let mut out = vec![
         check::manifold_outcome(fluid.0, &ff),
         check::manifold_outcome(solid.0, &fs),
-        not_applicable(check::periodic_outcome(fluid.0, &mf, lo, hi), why_periodic),
-        not_applicable(check::periodic_outcome(solid.0, &ms, lo, hi), why_periodic),
+        check::periodic_outcome(fluid.0, &mf, lo, hi),
+        check::periodic_outcome(solid.0, &ms, lo, hi),
     ];
-    for o in check::pair_outcomes((fluid.0, &mf, &ff), (solid.0, &ms, &fs)) {
-        if o.name == "stl-interface" {
-            out.push(not_applicable(
-                o,
-                "F and S are two independent booleans, each retriangulating the interface",
-            ));
-        } else {
-            out.push(o);
-        }
-    }
+    out.extend(check::pair_outcomes((fluid.0, &mf, &ff), (solid.0, &ms, &fs)));
     // Exact volumes: Σ_i δ_i·A_i·1.1 (see `manifold_engine`), plus f32 rounding for binary.
     let k3 = k * k * k;
     let mut bound = 0.0;

@@ -14,6 +14,10 @@
 //! 4. Vertices within `1e-9 × edge` of a box plane are snapped onto it; a triangle whose three
 //!    vertices lie on one box plane belongs to that side's patch, every other triangle to
 //!    `interface`.
+//! 5. The exporter then welds the pair ([`crate::manifold_weld`]): opposite sides congruent to
+//!    the last bit and S's interface made F's, so that the periodic and interface checks hold
+//!    as for the exact engine; where the weld cannot (see there) the unwelded pair is written
+//!    and those two checks are reported as not applicable.
 //!
 //! **Volume bound.** Every vertex of the unit polyhedral sphere lies on the unit sphere and
 //! every face plane is at distance ≥ `d_min` from the centre, so the scaled polyhedron lies in

@@ -66,6 +66,49 @@ fn small_scene_manifold_engine() {
     show(&c);
     assert!(c.iter().filter(|x| x.name == "stl-manifold").all(|x| x.passed));
     assert!(c.iter().filter(|x| x.name == "stl-volume").all(|x| x.passed));
+    // Welded: the standalone check (which does not know the engine) finds opposite sides
+    // congruent and the interface shared, as for the exact engine.
+    for name in ["stl-periodic", "stl-interface"] {
+        assert!(
+            c.iter().filter(|x| x.name == name).all(|x| x.passed),
+            "{name} fails on the welded pair"
+        );
+        assert!(o
+            .iter()
+            .filter(|x| x.name == name)
+            .all(|x| !x.message.contains("not applicable")));
+    }
+}
+
+/// On random scenes every manifold-engine export succeeds; its periodic and interface checks
+/// either hold for real (the weld succeeded; the standalone check agrees) or are marked not
+/// applicable with the weld's failure named (the unwelded pair was written).
+#[test]
+fn welded_or_honestly_unwelded() {
+    let mut welded = 0;
+    for seed in 1..=6 {
+        let dir = tempfile::tempdir().unwrap();
+        let sc = random_scene(25, seed, 1e-3, 0.14e-3);
+        let (f, s, o) = export(&sc, &opts(&[("stl-engine", "manifold")]), dir.path(), "w");
+        assert!(o.iter().all(|x| x.passed), "seed {seed}: a check failed");
+        let marked = o.iter().any(|x| x.message.contains("not applicable"));
+        let c = foamexport_stl::StlExporter
+            .check(&[f, s], &ExportOptions::default())
+            .unwrap();
+        let standalone = ["stl-periodic", "stl-interface"]
+            .iter()
+            .all(|n| c.iter().filter(|x| x.name == *n).all(|x| x.passed));
+        if marked {
+            assert!(o
+                .iter()
+                .any(|x| x.message.contains("the weld of the two Booleans failed")));
+        } else {
+            assert!(standalone, "seed {seed}: welded pair fails the standalone check");
+            welded += 1;
+        }
+    }
+    println!("welded {welded} of 6");
+    assert!(welded > 0, "the weld never succeeded");
 }
 
 #[test]
