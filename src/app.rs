@@ -245,17 +245,33 @@ fn validate_prefix(prefix: &Path) -> Result<(), PluginError> {
 
 /// `foamexport permeability CASE`: read a finished OpenFOAM case, print the summary, write
 /// `--json`; exit 0 if the flow converged with K > 0 and periodic coupled points, else 1.
-pub fn permeability(case: &Path, json: Option<&Path>, converged_below: f64) -> anyhow::Result<Status> {
+/// With `forchheimer`, also run (or read) the case at several body forces and fit the
+/// Darcy–Forchheimer law (JSON key `forchheimer`; exit 1 unless every run converged).
+pub fn permeability(
+    case: &Path,
+    json: Option<&Path>,
+    converged_below: f64,
+    forchheimer: Option<&foamexport_openfoam::permeability::forchheimer::Options>,
+) -> anyhow::Result<Status> {
     let criteria = foamexport_openfoam::permeability::Criteria {
         rel_change: converged_below,
     };
-    let r = foamexport_openfoam::permeability::read_case(case, &criteria).map_err(PluginError::from)?;
+    let mut r = foamexport_openfoam::permeability::read_case(case, &criteria).map_err(PluginError::from)?;
     println!("{}", r.summary());
+    if let Some(o) = forchheimer {
+        let fit = foamexport_openfoam::permeability::forchheimer::study(case, o, &criteria)
+            .map_err(PluginError::from)?;
+        println!("{}", fit.summary());
+        r.forchheimer = Some(fit);
+    }
     if let Some(path) = json {
         let text = serde_json::to_string_pretty(&r)? + "\n";
         let f = PendingFile::from_bytes(path, text.as_bytes())?;
         f.commit()?;
     }
-    let ok = r.converged && r.coupled_points_match && r.permeability_m2 > 0.0;
+    let ok = r.converged
+        && r.coupled_points_match
+        && r.permeability_m2 > 0.0
+        && !matches!(&r.forchheimer, Some(f) if !f.all_converged);
     Ok(if ok { 0 } else { 1 })
 }

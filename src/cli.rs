@@ -85,6 +85,26 @@ pub enum Command {
         /// "converged".
         #[arg(long, default_value_t = 1e-4)]
         converged_below: f64,
+        /// Also run (or read, if already run) the case at several body forces, in sibling
+        /// directories CASE_xF, and fit the Darcy–Forchheimer law ρf = (μ/K)U + (c_F ρ/√K)U²
+        /// (`docs/permeability.md`).
+        #[arg(long)]
+        forchheimer: bool,
+        /// Body-force multipliers of --forchheimer (1 = the case itself).
+        #[arg(long, value_delimiter = ',', default_values_t = [1.0, 100.0, 1000.0, 3000.0])]
+        forchheimer_factors: Vec<f64>,
+        /// Under-relaxation of U in the --forchheimer runs (SIMPLEC, p at 1).
+        #[arg(long, default_value_t = 0.7)]
+        forchheimer_relax_u: f64,
+        /// SIMPLE iterations at most in the --forchheimer runs (default: as in the case).
+        #[arg(long)]
+        forchheimer_iterations: Option<usize>,
+        /// Processes for simpleFoam in the --forchheimer runs (`simple` decomposition).
+        #[arg(long, default_value_t = 1)]
+        np: usize,
+        /// With --forchheimer: only read the sibling cases, fail if one has not been run.
+        #[arg(long)]
+        no_run: bool,
     },
     /// Mean ± standard deviation per (N, porosity target) of every `*.report.json` below the
     /// given paths: PREFIX.csv, PREFIX.md and PREFIX_ssa_vs_n.svg (`docs/sweeps.md`).

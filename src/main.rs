@@ -58,7 +58,22 @@ fn main() -> ExitCode {
             case,
             json,
             converged_below,
-        }) => foamexport::app::permeability(case, json.as_deref(), *converged_below),
+            forchheimer,
+            forchheimer_factors,
+            forchheimer_relax_u,
+            forchheimer_iterations,
+            np,
+            no_run,
+        }) => {
+            let f = forchheimer.then(|| foamexport_openfoam::permeability::forchheimer::Options {
+                factors: forchheimer_factors.clone(),
+                np: *np,
+                run: !no_run,
+                relax_u: *forchheimer_relax_u,
+                iterations: *forchheimer_iterations,
+            });
+            foamexport::app::permeability(case, json.as_deref(), *converged_below, f.as_ref())
+        }
         None => foamexport::app::run(&cli.run),
     };
     match result {

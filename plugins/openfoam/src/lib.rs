@@ -225,7 +225,8 @@ pub fn write_case(scene: &Scene, s: &Settings, dir: &Path) -> Result<CaseInfo, F
     // Before anything is meshed: the flow along x needs a chain of windows around the box.
     if !percolation::percolates(scene.spheres.len(), &exact.windows, 0) {
         return Err(FoamError::BadScene(format!(
-            "the fluid does not percolate along x: no chain of bubbles joined by windows wraps around the box in x ({} windows, {} clusters, {} of them open in some direction); the case would have no through-flow",
+            "the fluid of the {} spheres does not percolate along x: no chain of spheres joined by windows wraps around the box in x ({} windows, {} clusters, {} of them open in some direction); the case would have no through-flow",
+            scene.spheres.len(),
             exact.windows.len(),
             exact.clusters.count,
             exact.clusters.open_components

@@ -14,6 +14,9 @@
 //!   least 20) the largest relative change of `U_darcy` from its final value is below
 //!   `rel_change` (default 1e-4).
 
+#[path = "forchheimer.rs"]
+pub mod forchheimer;
+
 use crate::{CaseInfo, FoamError};
 use foamexport_api::CheckOutcome;
 use serde::Serialize;
@@ -72,9 +75,10 @@ pub struct PermeabilityReport {
     pub coupled_points_match: bool,
     /// checkMesh's number of failed mesh checks (0 = "Mesh OK.").
     pub failed_mesh_checks: Option<u64>,
-    /// Forchheimer coefficient: not implemented (always absent).
+    /// The Darcy–Forchheimer fit over several body forces (`--forchheimer`, see
+    /// [`forchheimer`]); absent otherwise.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub forchheimer: Option<f64>,
+    pub forchheimer: Option<forchheimer::ForchheimerFit>,
 }
 
 fn case_err(case: &Path, message: impl Into<String>) -> FoamError {
