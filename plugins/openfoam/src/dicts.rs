@@ -459,6 +459,8 @@ fi
 if [ "$np" -gt 1 ]; then
     sed -i "s/^numberOfSubdomains.*/numberOfSubdomains $np;/; s/n       (1 1 [0-9]*);/n       (1 1 $np);/" system/decomposeParDict
     run decomposePar decomposePar -force
+    # Open MPI refuses to start as root (containers, CI) unless told it may.
+    if [ "$(id -u)" = 0 ]; then export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1; fi
     echo "Allrun: simpleFoam on $np processes"
     mpirun -np "$np" simpleFoam -parallel > log.simpleFoam 2>&1 || { echo "Allrun: simpleFoam failed, see log.simpleFoam" >&2; exit 1; }
     run reconstructPar reconstructPar -latestTime
