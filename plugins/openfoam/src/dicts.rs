@@ -405,25 +405,10 @@ fn cyclic_entries() -> String {
     s
 }
 
-/// `Allrun`: sources OpenFOAM's `etc/bashrc` (in a function, with no positional arguments in
-/// scope) if the tools are not on PATH, meshes serially and runs simpleFoam serially or, with
-/// `-np N`, in parallel (`simple` decomposition).
-pub fn allrun() -> String {
-    r#"#!/usr/bin/env bash
-# Written by foamexport (plugins/openfoam). Usage: ./Allrun [-np N]
-# Meshes (blockMesh, surfaceFeatureExtract, snappyHexMesh, checkMesh) and runs simpleFoam.
-# The case unit is mm. Afterwards: foamexport permeability .
-cd "${0%/*}" || exit 1
-np=1
-while [ $# -gt 0 ]; do
-    case "$1" in
-        -np) np="$2"; shift 2 ;;
-        *) echo "usage: ./Allrun [-np N]" >&2; exit 2 ;;
-    esac
-done
-case "$np" in ''|*[!0-9]*|0) echo "Allrun: -np needs a positive integer" >&2; exit 2 ;; esac
-
-# OpenFOAM's etc/bashrc evaluates positional arguments: source it from a function with none.
+/// The shell fragment of every run script: OpenFOAM's environment (its `etc/bashrc` sourced from
+/// a function with no positional arguments, which it would evaluate), simpleFoam on PATH, and
+/// Open MPI allowed to start as root.
+pub const OPENFOAM_ENV: &str = r#"# OpenFOAM's etc/bashrc evaluates positional arguments: source it from a function with none.
 source_openfoam() {
     set --
     local f
@@ -438,10 +423,35 @@ source_openfoam() {
     return 1
 }
 if [ -z "${WM_PROJECT_DIR:-}" ]; then
-    source_openfoam || { echo "Allrun: OpenFOAM not found: set FOAM_BASHRC to its etc/bashrc" >&2; exit 1; }
+    source_openfoam || { echo "OpenFOAM not found: set FOAM_BASHRC to its etc/bashrc" >&2; exit 1; }
 fi
-command -v simpleFoam >/dev/null 2>&1 || { echo "Allrun: simpleFoam not on PATH" >&2; exit 1; }
+command -v simpleFoam >/dev/null 2>&1 || { echo "simpleFoam not on PATH" >&2; exit 1; }
+# Open MPI refuses to start as root (containers, CI) unless told it may.
+if [ "$(id -u)" = 0 ]; then export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1; fi
+"#;
 
+/// `Allrun`: sources OpenFOAM's `etc/bashrc` (in a function, with no positional arguments in
+/// scope) if the tools are not on PATH, meshes serially and runs simpleFoam serially or, with
+/// `-np N`, in parallel (`simple` decomposition).
+pub fn allrun() -> String {
+    [
+        r#"#!/usr/bin/env bash
+# Written by foamexport (plugins/openfoam). Usage: ./Allrun [-np N]
+# Meshes (blockMesh, surfaceFeatureExtract, snappyHexMesh, checkMesh) and runs simpleFoam.
+# The case unit is mm. Afterwards: foamexport permeability .
+cd "${0%/*}" || exit 1
+np=1
+while [ $# -gt 0 ]; do
+    case "$1" in
+        -np) np="$2"; shift 2 ;;
+        *) echo "usage: ./Allrun [-np N]" >&2; exit 2 ;;
+    esac
+done
+case "$np" in ''|*[!0-9]*|0) echo "Allrun: -np needs a positive integer" >&2; exit 2 ;; esac
+
+"#,
+        OPENFOAM_ENV,
+        r#"
 run() {
     local name="$1"; shift
     echo "Allrun: $name"
@@ -459,8 +469,6 @@ fi
 if [ "$np" -gt 1 ]; then
     sed -i "s/^numberOfSubdomains.*/numberOfSubdomains $np;/; s/n       (1 1 [0-9]*);/n       (1 1 $np);/" system/decomposeParDict
     run decomposePar decomposePar -force
-    # Open MPI refuses to start as root (containers, CI) unless told it may.
-    if [ "$(id -u)" = 0 ]; then export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1; fi
     echo "Allrun: simpleFoam on $np processes"
     mpirun -np "$np" simpleFoam -parallel > log.simpleFoam 2>&1 || { echo "Allrun: simpleFoam failed, see log.simpleFoam" >&2; exit 1; }
     run reconstructPar reconstructPar -latestTime
@@ -468,8 +476,9 @@ else
     run simpleFoam simpleFoam
 fi
 echo "Allrun: done; now run: foamexport permeability ${PWD}"
-"#
-    .to_string()
+"#,
+    ]
+    .concat()
 }
 
 /// `Allclean`: removes everything `Allrun` made, keeps what foamexport wrote.

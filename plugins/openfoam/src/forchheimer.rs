@@ -310,30 +310,17 @@ fn set_end_time(control: &str, it: usize) -> String {
 
 /// `Allrun.simpleFoam` of a sibling: only simpleFoam (the mesh is copied).
 pub fn allrun_simple_foam() -> String {
-    r#"#!/usr/bin/env bash
+    [
+        r#"#!/usr/bin/env bash
 # Written by foamexport permeability --forchheimer: simpleFoam only (the mesh is a copy).
 # Usage: ./Allrun.simpleFoam [-np N]
 cd "${0%/*}" || exit 1
 np=1
 if [ "${1:-}" = "-np" ]; then np="${2:-1}"; fi
 case "$np" in ''|*[!0-9]*|0) echo "Allrun.simpleFoam: -np needs a positive integer" >&2; exit 2 ;; esac
-# OpenFOAM's etc/bashrc evaluates positional arguments: source it from a function with none.
-source_openfoam() {
-    set --
-    local f
-    for f in "${FOAM_BASHRC:-}" /usr/share/openfoam/etc/bashrc /usr/lib/openfoam/openfoam*/etc/bashrc /opt/openfoam*/etc/bashrc /usr/lib/openfoam/openfoam/etc/bashrc; do
-        if [ -n "$f" ] && [ -f "$f" ]; then
-            . "$f" > log.bashrc 2>&1
-            return 0
-        fi
-    done
-    return 1
-}
-if [ -z "${WM_PROJECT_DIR:-}" ]; then
-    source_openfoam || { echo "OpenFOAM not found: set FOAM_BASHRC to its etc/bashrc" >&2; exit 1; }
-fi
-command -v simpleFoam >/dev/null 2>&1 || { echo "simpleFoam not on PATH" >&2; exit 1; }
-if [ "$np" -gt 1 ]; then
+"#,
+        crate::dicts::OPENFOAM_ENV,
+        r#"if [ "$np" -gt 1 ]; then
     sed -i "s/^numberOfSubdomains.*/numberOfSubdomains $np;/; s/n       (1 1 [0-9]*);/n       (1 1 $np);/" system/decomposeParDict
     decomposePar -force > log.decomposePar 2>&1 || { echo "decomposePar failed, see log.decomposePar" >&2; exit 1; }
     mpirun -np "$np" simpleFoam -parallel > log.simpleFoam 2>&1 || { echo "simpleFoam failed, see log.simpleFoam" >&2; exit 1; }
@@ -342,8 +329,9 @@ if [ "$np" -gt 1 ]; then
 else
     simpleFoam > log.simpleFoam 2>&1 || { echo "simpleFoam failed, see log.simpleFoam" >&2; exit 1; }
 fi
-"#
-    .to_string()
+"#,
+    ]
+    .concat()
 }
 
 fn finished(dir: &Path) -> bool {

@@ -223,8 +223,11 @@ fn region(m: &Manifold, scene: &Scene, what: &str) -> Result<RegionNodes, StlErr
     })
 }
 
-/// Build F and S with the manifold engine.
-pub fn mesh_pair_manifold(scene: &Scene, segments: u32) -> Result<ManifoldPair, StlError> {
+/// The union of every scene sphere and every periodic image meeting the box
+/// ([`instance_balls`]) as volume-corrected polyhedral spheres with `segments`, by one n-ary
+/// CSG node. Returns the union, the number of balls, the radius factor k, the largest radial
+/// deviation (relative) and the union's own wall time, s.
+fn polyhedral_union(scene: &Scene, segments: u32) -> Result<(Manifold, usize, f64, f64, f64), StlError> {
     scene.validate().map_err(StlError::BadScene)?;
     if scene.spheres.is_empty() {
         return Err(StlError::BadScene(
@@ -251,6 +254,13 @@ pub fn mesh_pair_manifold(scene: &Scene, segments: u32) -> Result<ManifoldPair, 
             union.status()
         )));
     }
+    Ok((union, balls.len(), k, dev, clock.elapsed().as_secs_f64()))
+}
+
+/// Build F and S with the manifold engine.
+pub fn mesh_pair_manifold(scene: &Scene, segments: u32) -> Result<ManifoldPair, StlError> {
+    let (union, instances, k, dev, union_seconds) = polyhedral_union(scene, segments)?;
+    let clock = std::time::Instant::now();
     let b = &scene.periodic_box;
     let cube = Manifold::cube(Vec3::new(b.edges[0], b.edges[1], b.edges[2]), false).translate(Vec3::new(
         b.origin[0],
@@ -258,13 +268,13 @@ pub fn mesh_pair_manifold(scene: &Scene, segments: u32) -> Result<ManifoldPair, 
         b.origin[2],
     ));
     let (f, s) = rayon::join(|| union.intersection(&cube), || cube.difference(&union));
-    let boolean_seconds = clock.elapsed().as_secs_f64();
+    let boolean_seconds = union_seconds + clock.elapsed().as_secs_f64();
     let fluid = region(&f, scene, "fluid (union ∩ box)")?;
     let solid = region(&s, scene, "solid (box − union)")?;
     Ok(ManifoldPair {
         fluid,
         solid,
-        instances: balls.len(),
+        instances,
         segments,
         radius_scale: k,
         max_deviation_rel: dev,
@@ -278,31 +288,7 @@ pub fn mesh_pair_manifold(scene: &Scene, segments: u32) -> Result<ManifoldPair, 
 /// (see the module doc). Nodes in metres; every triangle is in patch 0 (`interface`),
 /// oriented outwards from the bubbles. Returns the mesh and the number of balls unioned.
 pub fn unclipped_union(scene: &Scene, segments: u32) -> Result<(RegionNodes, usize), StlError> {
-    scene.validate().map_err(StlError::BadScene)?;
-    if scene.spheres.is_empty() {
-        return Err(StlError::BadScene(
-            "the scene has no spheres: nothing to export".into(),
-        ));
-    }
-    let (unit, k, _) = unit_sphere(segments);
-    let balls = instance_balls(scene);
-    let leaves: Vec<CsgNode> = balls
-        .iter()
-        .map(|&(c, r)| {
-            let s = unit
-                .scale(Vec3::new(r * k, r * k, r * k))
-                .translate(Vec3::new(c[0], c[1], c[2]));
-            CsgNode::leaf(s.into_impl())
-        })
-        .collect();
-    let union = Manifold::from_impl(CsgNode::op_n(OpType::Add, leaves).evaluate());
-    if union.status() != MfError::NoError {
-        return Err(StlError::BadScene(format!(
-            "manifold engine: union of {} spheres failed ({:?})",
-            balls.len(),
-            union.status()
-        )));
-    }
+    let (union, instances, _, _, _) = polyhedral_union(scene, segments)?;
     let g = union.get_mesh_gl64(-1);
     let np = (g.num_prop as usize).max(3);
     let nodes: Vec<P> = g
@@ -326,7 +312,7 @@ pub fn unclipped_union(scene: &Scene, segments: u32) -> Result<(RegionNodes, usi
             nodes,
             mesh: RegionMesh { tris },
         },
-        balls.len(),
+        instances,
     ))
 }
 
