@@ -235,10 +235,10 @@ fn validate_prefix(prefix: &Path) -> Result<(), PluginError> {
         _ => Path::new("."),
     };
     if !dir.is_dir() {
-        return Err(PluginError::io(
-            dir,
-            std::io::Error::new(std::io::ErrorKind::NotFound, "output directory does not exist"),
-        ));
+        return Err(PluginError::BadInput(format!(
+            "{}: output directory does not exist",
+            dir.display()
+        )));
     }
     Ok(())
 }

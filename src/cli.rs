@@ -201,6 +201,11 @@ pub struct RunArgs {
     /// of 4, 8–1024; default 32).
     #[arg(long)]
     pub stl_segments: Option<String>,
+    /// STL: `box` (default: the fluid/solid pair cut by the periodic box) or `none` (only
+    /// PREFIX_fluid.stl, the union of the bubbles and their images that reach the box, not
+    /// cut by it, as snappyHexMesh wants; manifold engine).
+    #[arg(long)]
+    pub stl_clip: Option<String>,
     /// Length unit of STL/STEP files: `m` (default), `mm` or `um`.
     #[arg(long)]
     pub units: Option<String>,
@@ -262,6 +267,7 @@ impl RunArgs {
         let named = [
             ("stl-engine", &self.stl_engine),
             ("stl-segments", &self.stl_segments),
+            ("stl-clip", &self.stl_clip),
             ("units", &self.units),
             ("closed-pores", &self.closed_pores),
             ("step-mode", &self.step_mode),

@@ -248,6 +248,8 @@ fn unwritable_output_directory_is_an_error_before_any_work() {
     );
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("no/such/dir"), "{}", stderr(&o));
+    // Said once (an I/O error used to repeat its OS message through the error chain).
+    assert_eq!(stderr(&o).matches("does not exist").count(), 1, "{}", stderr(&o));
     assert!(files_in(dir.path()).is_empty());
 }
 
@@ -277,4 +279,53 @@ fn geo_check_mesh_without_gmsh_leaves_nothing() {
     assert!(stderr(&o).contains("gmsh"), "{}", stderr(&o));
     let left = files_in(dir.path());
     assert!(left.is_empty(), "left behind: {left:?}");
+}
+
+/// `--stl-clip none` writes only `PREFIX_fluid.stl`, one `interface` solid that reaches
+/// outside the box (the periodic images are not cut), checked against the exact volume of
+/// the unclipped union; with the exact engine or a bad value it is a clear error and writes
+/// nothing.
+#[test]
+fn stl_clip_none_writes_the_unclipped_fluid_surface_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = root().join("fixtures/text/small.txt");
+    let input = input.to_str().unwrap();
+    let o = run_in(
+        dir.path(),
+        &["-i", input, "--format", "stl", "--stl-clip", "none", "-o", "foam"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(files_in(dir.path()), ["foam.report.json", "foam_fluid.stl"]);
+    let text = std::fs::read_to_string(dir.path().join("foam_fluid.stl")).unwrap();
+    let solids: Vec<&str> = text.lines().filter(|l| l.starts_with("solid")).collect();
+    assert_eq!(solids, ["solid interface"]);
+    // The box is [0, 1e-3]³; the sphere at the corner (r = 2.37e-4) has images around every
+    // corner, so vertices lie well outside the box on both sides.
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for l in text.lines().filter_map(|l| l.trim().strip_prefix("vertex ")) {
+        for v in l.split_whitespace() {
+            let v: f64 = v.parse().unwrap();
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    assert!(lo < -2e-4 && hi > 1.2e-3, "vertex range {lo} … {hi}");
+    let report = std::fs::read_to_string(dir.path().join("foam.report.json")).unwrap();
+    assert!(report.contains("unclipped fluid surface"), "{report}");
+    for (extra, expect) in [
+        (
+            &["--stl-clip", "none", "--stl-engine", "exact"][..],
+            "stl-clip none needs the manifold engine",
+        ),
+        (&["--stl-clip", "sideways"][..], "option stl-clip = \"sideways\""),
+    ] {
+        let d = tempfile::tempdir().unwrap();
+        let mut args = vec!["-i", input, "--format", "stl", "-o", "foam"];
+        args.extend_from_slice(extra);
+        let o = run_in(d.path(), &args);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(expect), "{}", stderr(&o));
+        assert!(files_in(d.path()).is_empty());
+    }
 }

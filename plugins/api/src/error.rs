@@ -41,13 +41,10 @@ pub enum PluginError {
     /// The format is known but its plugin is not built yet.
     #[error("format '{0}' is not available yet in this build")]
     NotAvailable(String),
-    /// An operating-system error on a named path.
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    /// An operating-system error on a named path. The OS error is part of the message and
+    /// deliberately not a `source()`, so an error chain (`{:#}`) does not print it twice.
+    #[error("{path}: {error}")]
+    Io { path: PathBuf, error: std::io::Error },
     /// An external plugin or tool failed; its exit code is passed on.
     #[error("{message}")]
     External { message: String, exit_code: i32 },
@@ -87,7 +84,7 @@ impl PluginError {
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         PluginError::Io {
             path: path.into(),
-            source,
+            error: source,
         }
     }
 

@@ -21,7 +21,7 @@
 //! fit would ignore the Darcy points); `K = μ/a`, `c_F = b·√K/ρ`.
 
 use super::{read_case, Criteria, PermeabilityReport};
-use crate::{CaseInfo, FoamError};
+use crate::{io, CaseInfo, FoamError};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -116,13 +116,6 @@ fn case_err(case: &Path, message: impl Into<String>) -> FoamError {
     FoamError::Case {
         case: case.to_path_buf(),
         message: message.into(),
-    }
-}
-
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> FoamError + '_ {
-    move |source| FoamError::Io {
-        path: path.to_path_buf(),
-        source,
     }
 }
 

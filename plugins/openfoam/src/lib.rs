@@ -47,13 +47,12 @@ pub enum FoamError {
     #[error("openfoam: {0}")]
     BadScene(String),
     /// An I/O error on a path.
-    #[error("openfoam: {path}: {source}")]
+    #[error("openfoam: {path}: {error}")]
     Io {
         /// The path.
         path: PathBuf,
-        /// The error.
-        #[source]
-        source: std::io::Error,
+        /// The error (in the message, so not a `source()`: a `{:#}` chain would repeat it).
+        error: std::io::Error,
     },
     /// A finished case could not be read or is incomplete.
     #[error("openfoam case {case}: {message}")]
@@ -63,21 +62,25 @@ pub enum FoamError {
         /// What is missing or wrong.
         message: String,
     },
+    /// A written file failed its check (the case is not committed).
+    #[error("openfoam: {0}")]
+    CheckFailed(String),
 }
 
 impl From<FoamError> for PluginError {
     fn from(e: FoamError) -> Self {
         match e {
-            FoamError::Io { path, source } => PluginError::Io { path, source },
+            FoamError::Io { path, error } => PluginError::Io { path, error },
+            FoamError::CheckFailed(m) => PluginError::CheckFailed(m),
             other => PluginError::BadInput(other.to_string()),
         }
     }
 }
 
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> FoamError + '_ {
-    move |source| FoamError::Io {
+pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> FoamError + '_ {
+    move |error| FoamError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     }
 }
 
@@ -243,8 +246,19 @@ pub fn write_case(scene: &Scene, s: &Settings, dir: &Path) -> Result<CaseInfo, F
             h.iter().cloned().fold(0.0, f64::max)
         ))
     })?;
-    let (surface, instances) = foamexport_stl::manifold_engine::unclipped_union(&scene, s.segments)
+    let stl = dir.join("constant/triSurface/fluid.stl");
+    let (surface, checks) = foamexport_stl::unclipped::mesh_checked(&scene, s.segments, &stl)
         .map_err(|e| FoamError::BadScene(format!("fluid surface: {e}")))?;
+    if let Some(bad) = checks.iter().find(|o| !o.passed) {
+        return Err(FoamError::CheckFailed(format!(
+            "fluid surface failed {}: {}",
+            bad.name, bad.message
+        )));
+    }
+    let instances = checks
+        .iter()
+        .find_map(|o| o.figures.get("instances"))
+        .map_or(0, |&n| n as usize);
 
     let mm = 1e3;
     let g = dicts::CaseGeometry {
@@ -258,7 +272,6 @@ pub fn write_case(scene: &Scene, s: &Settings, dir: &Path) -> Result<CaseInfo, F
     for sub in ["0", "constant/triSurface", "system"] {
         std::fs::create_dir_all(dir.join(sub)).map_err(io(&dir.join(sub)))?;
     }
-    let stl = dir.join("constant/triSurface/fluid.stl");
     {
         let f = std::fs::File::create(&stl).map_err(io(&stl))?;
         let mut w = std::io::BufWriter::new(f);
@@ -362,7 +375,7 @@ pub fn write_case_atomically(scene: &Scene, s: &Settings, target: &Path) -> Resu
             let _ = std::fs::remove_dir_all(&staged);
             return Err(FoamError::Io {
                 path: target.to_path_buf(),
-                source: e,
+                error: e,
             });
         }
         let _ = std::fs::remove_dir_all(&old);
@@ -370,7 +383,7 @@ pub fn write_case_atomically(scene: &Scene, s: &Settings, target: &Path) -> Resu
         let _ = std::fs::remove_dir_all(&staged);
         return Err(FoamError::Io {
             path: target.to_path_buf(),
-            source: e,
+            error: e,
         });
     }
     Ok(info)

@@ -9,7 +9,7 @@
 //!
 //! **Options** (`ExportOptions`):
 //! * `tolerance` (metres): largest distance of any triangle from the exact surface;
-//!   default `1e-3 × mean radius`.
+//!   default `5e-3 × mean radius` ([`default_tolerance`]).
 //! * `extra["max-edge"]` (metres): also cap every edge length.
 //! * `extra["stl-binary"]` = `true`: binary STL (f32, via `stl_io`) instead of ASCII.
 //! * `extra["units"]` = `m` (default) | `mm` | `um`.
@@ -20,6 +20,9 @@
 //!   `closed-pores = drop` do not apply to it.
 //! * `extra["stl-segments"]` (manifold engine): circular segments of each polyhedral sphere, a
 //!   multiple of 4 in 8..=1024; default 32.
+//! * `extra["stl-clip"]` = `box` (default) | `none`: `none` writes only `PREFIX_fluid.stl`,
+//!   the union of the spheres and their images that reach the box, *not* clipped by it (for
+//!   snappyHexMesh; see [`unclipped`]); it implies the manifold engine.
 //!
 //! Every export is checked before it is committed (see [`check`]): on the in-memory mesh,
 //! built exactly as a reader decodes the written files, and the written bytes are verified
@@ -36,6 +39,7 @@ pub mod manifold_weld;
 mod periodic;
 mod plane_face;
 mod sphere_patch;
+pub mod unclipped;
 pub mod write;
 
 use assemble::{region_mesh, tessellate, RegionMesh, Tessellation};
@@ -133,6 +137,8 @@ pub struct Settings {
     pub engine: Engine,
     /// Circular segments of a polyhedral sphere (manifold engine).
     pub segments: u32,
+    /// Clip the surfaces by the box (`true`, the pair) or write the unclipped fluid surface.
+    pub clip_to_box: bool,
 }
 
 /// Which engine makes the meshes.
@@ -197,11 +203,23 @@ pub fn settings(scene: &Scene, options: &ExportOptions) -> Result<Settings, StlE
         Some("drop") => true,
         Some(v) => return Err(bad("closed-pores", v, "use keep or drop")),
     };
-    let engine = match x.get("stl-engine").map(|s| s.as_str()) {
-        None | Some("exact") | Some("default") => Engine::Exact,
-        Some("manifold") => Engine::Manifold,
-        Some(v) => return Err(bad("stl-engine", v, "use exact or manifold")),
+    let clip_to_box = match x.get("stl-clip").map(|s| s.as_str()) {
+        None | Some("box") => true,
+        Some("none") => false,
+        Some(v) => return Err(bad("stl-clip", v, "use box or none")),
     };
+    let engine =
+        match x.get("stl-engine").map(|s| s.as_str()) {
+            None if !clip_to_box => Engine::Manifold,
+            Some(v @ ("exact" | "default")) if !clip_to_box => return Err(bad(
+                "stl-engine",
+                v,
+                "stl-clip none needs the manifold engine (the exact B-rep is the box-clipped arrangement)",
+            )),
+            None | Some("exact") | Some("default") => Engine::Exact,
+            Some("manifold") => Engine::Manifold,
+            Some(v) => return Err(bad("stl-engine", v, "use exact or manifold")),
+        };
     let segments = manifold_engine::parse_segments(x.get("stl-segments").map(|s| s.as_str()))?;
     if engine == Engine::Manifold {
         if let Some(v) = x.get("max-edge") {
@@ -228,6 +246,7 @@ pub fn settings(scene: &Scene, options: &ExportOptions) -> Result<Settings, StlE
         parallel: true,
         engine,
         segments,
+        clip_to_box,
     })
 }
 
@@ -345,6 +364,9 @@ impl Exporter for StlExporter {
             .map_err(|e| PluginError::BadInput(format!("stl: {e}")))?;
         let exact = foamexport_measure::measure(scene)
             .map_err(|e| PluginError::BadInput(format!("stl: exact measures: {e}")))?;
+        if !s.clip_to_box {
+            return export_unclipped(scene, &s, prefix, out);
+        }
         if s.engine == Engine::Manifold {
             return export_manifold(scene, &s, &exact, prefix, out);
         }
@@ -533,6 +555,29 @@ fn export_manifold(
     let [fp, sp] = files;
     out.push(fp);
     out.push(sp);
+    Ok(outcomes)
+}
+
+/// `stl-clip none`: stage `PREFIX_fluid.stl`, the unclipped fluid surface, check it
+/// ([`unclipped::mesh_checked`]) and hand it over only if every check passed.
+fn export_unclipped(
+    scene: &Scene,
+    s: &Settings,
+    prefix: &Path,
+    out: &mut OutputSet,
+) -> Result<Vec<CheckOutcome>, PluginError> {
+    let ft = output_path(prefix, "_fluid.stl");
+    let (surface, outcomes) = unclipped::mesh_checked(scene, s.segments, &ft)?;
+    refuse_failed(&outcomes)?;
+    let fp = PendingFile::write_with(&ft, |w| write_nodes(w, &surface, s))?;
+    let coords = check::memory::file_coords(&surface.nodes, s.units.factor(), s.binary);
+    let (class, class_pos) = check::memory::merge_nodes(&coords);
+    let m = check::memory::region_stl(&class, &class_pos, &surface.mesh, s.binary);
+    std::fs::read(fp.temp_path())
+        .map_err(|e| e.to_string())
+        .and_then(|b| check::memory::verify_bytes(&b, &m))
+        .map_err(|e| PluginError::CheckFailed(format!("{}: does not read back: {e}", ft.display())))?;
+    out.push(fp);
     Ok(outcomes)
 }
 

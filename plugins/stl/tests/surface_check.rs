@@ -131,3 +131,36 @@ fn manifold_engine_accepted_by_surface_check() {
         &[("stl-engine", "manifold"), ("stl-segments", "48")],
     );
 }
+
+/// `stl-clip none`: the one unclipped fluid surface (what the OpenFOAM cases hand to
+/// snappyHexMesh) passes surfaceCheck too. SVPGen at 48 segments, as for the clipped pair: at
+/// 32, surfaceCheck reports one self-intersection location on it where an exact (rational)
+/// segment–triangle test of the 25 triangles around the reported point finds none (its
+/// tolerance-based test; docs/stl.md).
+#[test]
+fn unclipped_surface_accepted_by_surface_check() {
+    if !surface_check_available() {
+        return;
+    }
+    for (scene, name, segments) in [
+        (small_scene(), "usmall", "32"),
+        (random_scene(25, 1, 1e-3, 0.14e-3), "urand", "32"),
+        (svpgen(), "usvp", "48"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let prefix = dir.path().join(name);
+        let mut out = foamexport_api::OutputSet::new();
+        let o = foamexport_api::Exporter::export(
+            &foamexport_stl::StlExporter,
+            &scene,
+            &opts(1e-6, &[("stl-clip", "none"), ("stl-segments", segments)]),
+            &prefix,
+            &mut out,
+        )
+        .unwrap_or_else(|e| panic!("export {name}: {e}"));
+        assert!(o.iter().all(|x| x.passed), "{o:?}");
+        let files = out.commit().expect("commit");
+        assert_eq!(files.len(), 1, "{files:?}");
+        surface_check_accepts(&files[0]);
+    }
+}
