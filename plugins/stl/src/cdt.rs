@@ -185,6 +185,29 @@ impl FaceCdt {
             .collect()
     }
 
+    /// Insert Steiner points `pts` (chart positions strictly inside the face, away from its
+    /// boundary) before refinement; `lift` gives their 3D positions. A point that coincides
+    /// with an existing vertex is skipped.
+    pub fn seed(&mut self, pts: &[[f64; 2]], lift: impl Fn([f64; 2]) -> [f64; 3]) -> Result<(), String> {
+        let nc = self.cdt.num_constraints();
+        for &q in pts {
+            let before = self.cdt.num_vertices();
+            let h = self
+                .cdt
+                .insert(Point2::new(q[0], q[1]))
+                .map_err(|e| format!("seed point {q:?} rejected: {e:?}"))?;
+            if self.cdt.num_vertices() == before || h.index() != self.pos.len() {
+                continue;
+            }
+            self.pos.push(lift(q));
+            self.sides.push(0);
+        }
+        if self.cdt.num_constraints() != nc {
+            return Err("a seed point split a boundary edge".into());
+        }
+        Ok(())
+    }
+
     /// Refine: while a triangle is `bad` (given its 3D vertices, their side bits and its
     /// chart vertices, counter-clockwise), insert its chart centroid (lifted to 3D by
     /// `lift`). At most `max_passes` passes and `max_points` Steiner points; returns the

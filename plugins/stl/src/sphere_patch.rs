@@ -217,6 +217,91 @@ fn off_plane(ch: &Chart, t: &[P; 3], z: &[[f64; 2]; 3]) -> f64 {
     }
 }
 
+/// Spacing factor of the seed lattice: its edge is `LATTICE_FACTOR · √(6 r tol)`, the edge of
+/// the equilateral triangle whose deviation from the sphere is `tol` (circumradius
+/// `√(2 r tol)`), shortened because the Fibonacci lattice is not exactly equilateral.
+const LATTICE_FACTOR: f64 = 0.85;
+
+/// Seeds for a spherical patch, in the chart: the points of a Fibonacci lattice of the whole
+/// sphere, at the spacing the tolerance allows (and `max_edge`), that lie inside the patch
+/// (even–odd test against the chart loops) and at least half a spacing from every boundary
+/// chord. Why: refining from the boundary alone by centroid insertion grades the mesh and
+/// over-refines (about 2–3× the triangles a uniform mesh at the same tolerance needs); a
+/// quasi-uniform lattice gives nearly the fewest triangles, and the refinement that follows
+/// only repairs the few that still deviate. The chart is conformal and maps circles to
+/// circles, so the chart's Delaunay triangulation of the lattice is the sphere's.
+fn lattice_seeds(
+    ch: &Chart,
+    tol: f64,
+    max_edge: Option<f64>,
+    pos: &[P],
+    chart: &[[f64; 2]],
+    loops: &[Vec<usize>],
+    max_points: usize,
+) -> Vec<[f64; 2]> {
+    let r = ch.r;
+    let mut a = LATTICE_FACTOR * (6.0 * r * tol).sqrt();
+    if let Some(m) = max_edge {
+        a = a.min(LATTICE_FACTOR * m);
+    }
+    if !(a > 0.0) || a >= r {
+        return Vec::new();
+    }
+    // Area per point of a triangular lattice of edge a: (√3/2)·a².
+    let n = (4.0 * std::f64::consts::PI * r * r / (0.75f64.sqrt() * a * a)).ceil();
+    if !(n.is_finite()) || n > max_points as f64 * 8.0 {
+        return Vec::new();
+    }
+    let n = n as usize;
+    let chords: Vec<(P, P)> = loops
+        .iter()
+        .flat_map(|lp| (0..lp.len()).map(move |k| (lp[k], lp[(k + 1) % lp.len()])))
+        .map(|(i, j)| (pos[i], pos[j]))
+        .collect();
+    let clear2 = 0.25 * a * a;
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let mut out = Vec::new();
+    for k in 0..n {
+        let z = 1.0 - (2.0 * k as f64 + 1.0) / n as f64;
+        let rho = (1.0 - z * z).max(0.0).sqrt();
+        let (sp, cp) = (golden * k as f64).sin_cos();
+        let u = [rho * cp, rho * sp, z];
+        if 1.0 - dot(u, ch.s) < 1e-9 {
+            continue; // the pole: outside every patch
+        }
+        let p = add(ch.c, scale(u, r));
+        let q = ch.project(p);
+        // Even–odd: inside the patch iff a ray from q crosses the loops an odd number of times.
+        let mut inside = false;
+        for lp in loops {
+            for k2 in 0..lp.len() {
+                let (s0, s1) = (chart[lp[k2]], chart[lp[(k2 + 1) % lp.len()]]);
+                if (s0[1] > q[1]) != (s1[1] > q[1]) {
+                    let x = s0[0] + (q[1] - s0[1]) / (s1[1] - s0[1]) * (s1[0] - s0[0]);
+                    if x > q[0] {
+                        inside = !inside;
+                    }
+                }
+            }
+        }
+        if !inside {
+            continue;
+        }
+        let near = chords.iter().any(|&(b0, b1)| {
+            let e = sub(b1, b0);
+            let w = sub(p, b0);
+            let ee = dot(e, e);
+            let t = if ee > 0.0 { (dot(w, e) / ee).clamp(0.0, 1.0) } else { 0.0 };
+            let d = sub(w, scale(e, t));
+            dot(d, d) < clear2
+        });
+        if !near {
+            out.push(q);
+        }
+    }
+    out
+}
+
 /// Mesh one spherical face.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn mesh_sphere(
@@ -237,7 +322,9 @@ pub(crate) fn mesh_sphere(
         .ok_or_else(|| "no stereographic pole outside the patch".to_string())?;
     let ch = Chart::new(centre, r, pole);
     let chart: Vec<[f64; 2]> = pos.iter().map(|p| ch.project(*p)).collect();
+    let seeds = lattice_seeds(&ch, tol, max_edge, &pos, &chart, &loops, max_points);
     let mut cdt = FaceCdt::new(&chart, pos, sides, &loops).map_err(|f| fail(f, &chord_edge))?;
+    cdt.seed(&seeds, |z| ch.lift(z))?;
     let slack = tol * (1.0 + 1e-9);
     let left = cdt.refine(
         |t, s, z| {
