@@ -244,12 +244,12 @@ fn lattice_seeds(
     if let Some(m) = max_edge {
         a = a.min(LATTICE_FACTOR * m);
     }
-    if !(a > 0.0) || a >= r {
+    if a.is_nan() || a <= 0.0 || a >= r {
         return Vec::new();
     }
     // Area per point of a triangular lattice of edge a: (√3/2)·a².
     let n = (4.0 * std::f64::consts::PI * r * r / (0.75f64.sqrt() * a * a)).ceil();
-    if !(n.is_finite()) || n > max_points as f64 * 8.0 {
+    if !n.is_finite() || n > max_points as f64 * 8.0 {
         return Vec::new();
     }
     let n = n as usize;
@@ -258,6 +258,8 @@ fn lattice_seeds(
         .flat_map(|lp| (0..lp.len()).map(move |k| (lp[k], lp[(k + 1) % lp.len()])))
         .map(|(i, j)| (pos[i], pos[j]))
         .collect();
+    let near_chord = ChordGrid::new(&chords, a);
+    let crossings = RayCrossings::new(chart, loops);
     let clear2 = 0.25 * a * a;
     let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
     let mut out = Vec::new();
@@ -271,35 +273,121 @@ fn lattice_seeds(
         }
         let p = add(ch.c, scale(u, r));
         let q = ch.project(p);
-        // Even–odd: inside the patch iff a ray from q crosses the loops an odd number of times.
-        let mut inside = false;
-        for lp in loops {
-            for k2 in 0..lp.len() {
-                let (s0, s1) = (chart[lp[k2]], chart[lp[(k2 + 1) % lp.len()]]);
-                if (s0[1] > q[1]) != (s1[1] > q[1]) {
-                    let x = s0[0] + (q[1] - s0[1]) / (s1[1] - s0[1]) * (s1[0] - s0[0]);
-                    if x > q[0] {
-                        inside = !inside;
-                    }
-                }
-            }
-        }
-        if !inside {
-            continue;
-        }
-        let near = chords.iter().any(|&(b0, b1)| {
-            let e = sub(b1, b0);
-            let w = sub(p, b0);
-            let ee = dot(e, e);
-            let t = if ee > 0.0 { (dot(w, e) / ee).clamp(0.0, 1.0) } else { 0.0 };
-            let d = sub(w, scale(e, t));
-            dot(d, d) < clear2
-        });
-        if !near {
+        if crossings.inside(q) && !near_chord.within(p, clear2) {
             out.push(q);
         }
     }
     out
+}
+
+/// Boundary chords (3D segments) hashed on a grid of cell `h`: each chord is listed in every
+/// cell its bounding box, widened by `h/2`, overlaps, so a point's own cell lists every chord
+/// within `h/2` of it.
+struct ChordGrid<'a> {
+    chords: &'a [(P, P)],
+    h: f64,
+    cells: std::collections::HashMap<[i64; 3], Vec<u32>>,
+}
+
+impl<'a> ChordGrid<'a> {
+    fn new(chords: &'a [(P, P)], h: f64) -> Self {
+        let mut cells: std::collections::HashMap<[i64; 3], Vec<u32>> = std::collections::HashMap::new();
+        for (k, &(b0, b1)) in chords.iter().enumerate() {
+            let lo = [0, 1, 2].map(|c| ((b0[c].min(b1[c]) - 0.5 * h) / h).floor() as i64);
+            let hi = [0, 1, 2].map(|c| ((b0[c].max(b1[c]) + 0.5 * h) / h).floor() as i64);
+            // A chord longer than a few cells (never at the seeding spacing) is listed in
+            // its whole box; bounded by the box of the sphere.
+            for x in lo[0]..=hi[0] {
+                for y in lo[1]..=hi[1] {
+                    for z in lo[2]..=hi[2] {
+                        cells.entry([x, y, z]).or_default().push(k as u32);
+                    }
+                }
+            }
+        }
+        Self { chords, h, cells }
+    }
+
+    /// Whether a chord passes within `√d2` (≤ h/2) of `p`.
+    fn within(&self, p: P, d2: f64) -> bool {
+        let key = [0, 1, 2].map(|c| (p[c] / self.h).floor() as i64);
+        let Some(list) = self.cells.get(&key) else {
+            return false;
+        };
+        list.iter().any(|&k| {
+            let (b0, b1) = self.chords[k as usize];
+            let e = sub(b1, b0);
+            let w = sub(p, b0);
+            let ee = dot(e, e);
+            let t = if ee > 0.0 {
+                (dot(w, e) / ee).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let d = sub(w, scale(e, t));
+            dot(d, d) < d2
+        })
+    }
+}
+
+/// Even–odd point-in-patch test in the chart: the loops' chart edges bucketed by their y
+/// range, so a query reads only the edges that its horizontal ray can cross.
+struct RayCrossings {
+    edges: Vec<([f64; 2], [f64; 2])>,
+    y0: f64,
+    dy: f64,
+    buckets: Vec<Vec<u32>>,
+}
+
+impl RayCrossings {
+    fn new(chart: &[[f64; 2]], loops: &[Vec<usize>]) -> Self {
+        let edges: Vec<([f64; 2], [f64; 2])> = loops
+            .iter()
+            .flat_map(|lp| (0..lp.len()).map(move |k| (chart[lp[k]], chart[lp[(k + 1) % lp.len()]])))
+            .collect();
+        let (y0, y1) = edges
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), e| {
+                (a.min(e.0[1]).min(e.1[1]), b.max(e.0[1]).max(e.1[1]))
+            });
+        let nb = ((edges.len() as f64).sqrt().ceil() as usize).max(1);
+        let dy = ((y1 - y0) / nb as f64).max(f64::MIN_POSITIVE);
+        let mut buckets = vec![Vec::new(); nb];
+        let bucket = |y: f64| (((y - y0) / dy).floor().max(0.0) as usize).min(nb - 1);
+        for (k, e) in edges.iter().enumerate() {
+            let (a, b) = (bucket(e.0[1].min(e.1[1])), bucket(e.0[1].max(e.1[1])));
+            for v in &mut buckets[a..=b] {
+                v.push(k as u32);
+            }
+        }
+        Self {
+            edges,
+            y0,
+            dy,
+            buckets,
+        }
+    }
+
+    /// Whether `q` is inside: a ray towards +x crosses the loops an odd number of times.
+    fn inside(&self, q: [f64; 2]) -> bool {
+        let nb = self.buckets.len();
+        let b = (q[1] - self.y0) / self.dy;
+        if b.is_nan() || b < 0.0 || b >= nb as f64 + 1.0 {
+            return false; // outside the loops' y range (or not finite)
+        }
+        let list = &self.buckets[(b.floor() as usize).min(nb - 1)];
+        let mut inside = false;
+        for &k in list {
+            let (s0, s1) = self.edges[k as usize];
+            if (s0[1] > q[1]) != (s1[1] > q[1]) {
+                let x = s0[0] + (q[1] - s0[1]) / (s1[1] - s0[1]) * (s1[0] - s0[0]);
+                if x > q[0] {
+                    inside = !inside;
+                }
+            }
+        }
+        inside
+    }
 }
 
 /// Mesh one spherical face.
