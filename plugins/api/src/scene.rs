@@ -184,6 +184,17 @@ impl Scene {
         }
         Ok(())
     }
+
+    /// [`Scene::validate`], and at least one sphere: what every exporter needs before it
+    /// builds anything (an empty scene has no foam to export). The message names the first
+    /// offending sphere and value, or says the scene is empty.
+    pub fn validate_for_export(&self) -> Result<(), String> {
+        self.validate()?;
+        if self.spheres.is_empty() {
+            return Err("the scene has no spheres: there is no foam to export".into());
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]

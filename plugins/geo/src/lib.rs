@@ -67,13 +67,8 @@ impl Exporter for GeoExporter {
         out: &mut OutputSet,
     ) -> Result<Vec<CheckOutcome>, PluginError> {
         scene
-            .validate()
+            .validate_for_export()
             .map_err(|e| PluginError::BadInput(format!("geo: {e}")))?;
-        if scene.spheres.is_empty() {
-            return Err(PluginError::BadInput(
-                "geo: the scene has no spheres: there is no foam to mesh".into(),
-            ));
-        }
         let o = GeoOptions::from_extra(&options.extra, scene)?;
         // Step mode moves the cell origin away from near-degeneracies like the STEP exporter
         // (`shift-origin`); the script then describes the shifted, periodically equal cell.

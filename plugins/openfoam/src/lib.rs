@@ -217,10 +217,7 @@ fn shifted(scene: &Scene) -> Scene {
 /// Write the whole case into `dir` (which must exist and be empty). Returns what went into
 /// `foamexport.json`.
 pub fn write_case(scene: &Scene, s: &Settings, dir: &Path) -> Result<CaseInfo, FoamError> {
-    scene.validate().map_err(FoamError::BadScene)?;
-    if scene.spheres.is_empty() {
-        return Err(FoamError::BadScene("the scene has no spheres".into()));
-    }
+    scene.validate_for_export().map_err(FoamError::BadScene)?;
     let origin = scene.periodic_box.origin;
     let scene = shifted(scene);
     let exact = foamexport_measure::measure(&scene)

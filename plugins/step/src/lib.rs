@@ -516,13 +516,8 @@ impl Exporter for StepExporter {
     ) -> Result<Vec<CheckOutcome>, PluginError> {
         let o = StepOptions::from_extra(&options.extra)?;
         scene
-            .validate()
+            .validate_for_export()
             .map_err(|e| PluginError::BadInput(format!("step: {e}")))?;
-        if scene.spheres.is_empty() {
-            return Err(PluginError::BadInput(
-                "step: the scene has no spheres: there is no foam to export".into(),
-            ));
-        }
         let target = output_path(prefix, ".step");
         let name = target
             .file_name()

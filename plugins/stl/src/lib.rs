@@ -269,12 +269,7 @@ pub struct MeshedPair {
 
 /// Build the B-rep and tessellate both regions.
 pub fn mesh_pair(scene: &Scene, s: &Settings) -> Result<MeshedPair, StlError> {
-    scene.validate().map_err(StlError::BadScene)?;
-    if scene.spheres.is_empty() {
-        return Err(StlError::BadScene(
-            "the scene has no spheres: nothing to export".into(),
-        ));
-    }
+    scene.validate_for_export().map_err(StlError::BadScene)?;
     let brep = Brep::build(
         scene,
         &BrepOptions {
@@ -360,13 +355,13 @@ impl Exporter for StlExporter {
     ) -> Result<Vec<CheckOutcome>, PluginError> {
         let s = settings(scene, options)?;
         scene
-            .validate()
+            .validate_for_export()
             .map_err(|e| PluginError::BadInput(format!("stl: {e}")))?;
-        let exact = foamexport_measure::measure(scene)
-            .map_err(|e| PluginError::BadInput(format!("stl: exact measures: {e}")))?;
         if !s.clip_to_box {
             return export_unclipped(scene, &s, prefix, out);
         }
+        let exact = foamexport_measure::measure(scene)
+            .map_err(|e| PluginError::BadInput(format!("stl: exact measures: {e}")))?;
         if s.engine == Engine::Manifold {
             return export_manifold(scene, &s, &exact, prefix, out);
         }

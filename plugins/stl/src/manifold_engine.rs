@@ -228,12 +228,7 @@ fn region(m: &Manifold, scene: &Scene, what: &str) -> Result<RegionNodes, StlErr
 /// CSG node. Returns the union, the number of balls, the radius factor k, the largest radial
 /// deviation (relative) and the union's own wall time, s.
 fn polyhedral_union(scene: &Scene, segments: u32) -> Result<(Manifold, usize, f64, f64, f64), StlError> {
-    scene.validate().map_err(StlError::BadScene)?;
-    if scene.spheres.is_empty() {
-        return Err(StlError::BadScene(
-            "the scene has no spheres: nothing to export".into(),
-        ));
-    }
+    scene.validate_for_export().map_err(StlError::BadScene)?;
     let (unit, k, dev) = unit_sphere(segments);
     let balls = instance_balls(scene);
     let leaves: Vec<CsgNode> = balls
