@@ -225,7 +225,12 @@ pub struct RunArgs {
     /// porosity within 2 % of exact).
     #[arg(long)]
     pub cfd_cells_per_diameter: Option<f64>,
-    /// OpenFOAM: body force per unit mass along +x driving the flow, m/s² (default 0.05).
+    /// OpenFOAM: the scene axis the flow is driven along, `x` (default), `y` or `z` (the case
+    /// is written in the cyclically permuted frame whose x axis is that one).
+    #[arg(long)]
+    pub cfd_direction: Option<String>,
+    /// OpenFOAM: body force per unit mass along the flow direction driving the flow, m/s²
+    /// (default 0.05).
     #[arg(long)]
     pub cfd_body_force: Option<f64>,
     /// OpenFOAM: largest number of SIMPLE iterations (default 3000).
@@ -273,6 +278,7 @@ impl RunArgs {
             ("step-mode", &self.step_mode),
             ("step-body", &self.step_body),
             ("geo-mode", &self.geo_mode),
+            ("cfd-direction", &self.cfd_direction),
         ];
         for (k, v) in named {
             if let Some(v) = v {

@@ -14,7 +14,12 @@
 //! **Options** (`ExportOptions::extra`):
 //! * `cfd-cells-per-diameter`: background cells across the mean bubble diameter (default 16, the
 //!   coarsest measured to mesh the porosity within 2 %: −3.5 % at 10, −2.1 % at 14, −1.7 % at 16);
-//! * `cfd-body-force`: body force per unit mass along +x, m/s² (default 0.05);
+//! * `cfd-body-force`: body force per unit mass along the flow direction, m/s² (default 0.05);
+//! * `cfd-direction`: `x` (default), `y` or `z`, the scene axis the flow is driven along. The
+//!   case is always driven along its own x: for `y` and `z` it is written in the frame whose
+//!   axes (x, y, z) are the scene's (y, z, x) or (z, x, y) — a cyclic permutation, a rotation,
+//!   so the surface keeps its orientation — and `foamexport.json` records the direction, which
+//!   `foamexport permeability` reports;
 //! * `cfd-nu`: kinematic viscosity, m²/s (default 1e-6, water); `cfd-rho`: density, kg/m³
 //!   (default 1000; only used to report μ);
 //! * `cfd-iterations`: SIMPLE iterations at most (default 3000);
@@ -99,7 +104,12 @@ pub struct Settings {
     pub iterations: usize,
     /// Segments of the polyhedral spheres.
     pub segments: u32,
+    /// Scene axis of the flow (0 = x, 1 = y, 2 = z).
+    pub direction: usize,
 }
+
+/// Axis names, by index.
+pub const AXES: [&str; 3] = ["x", "y", "z"];
 
 fn positive(
     extra: &BTreeMap<String, String>,
@@ -143,7 +153,20 @@ pub fn settings(options: &ExportOptions) -> Result<Settings, FoamError> {
             value: x.get("stl-segments").cloned().unwrap_or_default(),
             message: e.to_string(),
         })?;
+    let direction = match x.get("cfd-direction").map(|s| s.trim()) {
+        None | Some("x") => 0,
+        Some("y") => 1,
+        Some("z") => 2,
+        Some(v) => {
+            return Err(FoamError::BadOption {
+                name: "cfd-direction".into(),
+                value: v.into(),
+                message: "use x, y or z (the scene axis the flow is driven along)".into(),
+            })
+        }
+    };
     Ok(Settings {
+        direction,
         cells_per_diameter,
         body_force: positive(x, "cfd-body-force", 0.05, "m/s²")?,
         nu: positive(x, "cfd-nu", 1e-6, "m²/s")?,
@@ -194,6 +217,29 @@ pub struct CaseInfo {
     pub rho_kg_m3: f64,
     /// SIMPLE iterations at most.
     pub iterations: usize,
+    /// Scene axis the flow is driven along (`x`, `y` or `z`); the case's x axis is that
+    /// scene axis (cyclic permutation, see the crate doc). Absent in cases written before
+    /// the option existed: `x`.
+    #[serde(default = "default_direction")]
+    pub flow_direction: String,
+}
+
+fn default_direction() -> String {
+    "x".into()
+}
+
+/// The scene in the frame whose x axis is scene axis `d` (a cyclic permutation of the axes:
+/// case (x, y, z) = scene (d, d+1, d+2)), so that a flow along the case's x is a flow along
+/// scene axis `d`.
+pub fn permuted(scene: &Scene, d: usize) -> Scene {
+    let p = |v: [f64; 3]| [v[d % 3], v[(d + 1) % 3], v[(d + 2) % 3]];
+    let mut s = scene.clone();
+    s.periodic_box.origin = p(scene.periodic_box.origin);
+    s.periodic_box.edges = p(scene.periodic_box.edges);
+    for sp in &mut s.spheres {
+        sp.centre = p(sp.centre);
+    }
+    s
 }
 
 /// The scene translated to the case box `[0, L]³` (metres).
@@ -219,13 +265,15 @@ fn shifted(scene: &Scene) -> Scene {
 pub fn write_case(scene: &Scene, s: &Settings, dir: &Path) -> Result<CaseInfo, FoamError> {
     scene.validate_for_export().map_err(FoamError::BadScene)?;
     let origin = scene.periodic_box.origin;
-    let scene = shifted(scene);
+    let scene = shifted(&permuted(scene, s.direction));
+    let axis = AXES[s.direction];
     let exact = foamexport_measure::measure(&scene)
         .map_err(|e| FoamError::BadScene(format!("exact measures: {e}")))?;
-    // Before anything is meshed: the flow along x needs a chain of windows around the box.
+    // Before anything is meshed: the flow along x (of the case frame: scene axis `axis`)
+    // needs a chain of windows around the box.
     if !percolation::percolates(scene.spheres.len(), &exact.windows, 0) {
         return Err(FoamError::BadScene(format!(
-            "the fluid of the {} spheres does not percolate along x: no chain of spheres joined by windows wraps around the box in x ({} windows, {} clusters, {} of them open in some direction); the case would have no through-flow",
+            "the fluid of the {} spheres does not percolate along {axis}: no chain of spheres joined by windows wraps around the box in {axis} ({} windows, {} clusters, {} of them open in some direction); the case would have no through-flow",
             scene.spheres.len(),
             exact.windows.len(),
             exact.clusters.count,
@@ -325,6 +373,7 @@ pub fn write_case(scene: &Scene, s: &Settings, dir: &Path) -> Result<CaseInfo, F
         nu_m2_s: s.nu,
         rho_kg_m3: s.rho,
         iterations: s.iterations,
+        flow_direction: axis.into(),
     };
     let p = dir.join("foamexport.json");
     let text = serde_json::to_string_pretty(&info).expect("serialisable");
@@ -487,5 +536,66 @@ mod tests {
             0,
             "nothing left behind"
         );
+        // The same chain percolates along y: the y case is written.
+        let mut o = ExportOptions::default();
+        o.extra.insert("cfd-direction".into(), "y".into());
+        let sy = settings(&o).unwrap();
+        let info = write_case_atomically(&scene, &sy, &target).unwrap();
+        assert_eq!(info.flow_direction, "y");
+        o.extra.insert("cfd-direction".into(), "z".into());
+        let e = write_case_atomically(&scene, &settings(&o).unwrap(), &dir.path().join("z"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("does not percolate along z"), "{e}");
+    }
+
+    /// A case along y is the case along x of the scene whose axes are cyclically permuted
+    /// (y, z, x): the same files, byte for byte, but for the recorded direction.
+    #[test]
+    fn a_case_along_y_is_the_x_case_of_the_permuted_scene() {
+        let spheres = [
+            ([0.1e-3, 0.2e-3, 0.3e-3], 0.32e-3),
+            ([0.55e-3, 0.45e-3, 0.62e-3], 0.3e-3),
+            ([0.9e-3, 0.8e-3, 0.15e-3], 0.28e-3),
+            ([0.3e-3, 0.85e-3, 0.75e-3], 0.3e-3),
+        ];
+        let scene = Scene {
+            periodic_box: PeriodicBox {
+                origin: [0.0; 3],
+                edges: [1.0e-3, 1.1e-3, 0.9e-3],
+            },
+            spheres: spheres
+                .iter()
+                .map(|&(centre, radius)| Sphere { centre, radius })
+                .collect(),
+            provenance: Provenance::default(),
+        };
+        let mut o = ExportOptions::default();
+        o.extra.insert("cfd-cells-per-diameter".into(), "8".into());
+        let sx = settings(&o).unwrap();
+        o.extra.insert("cfd-direction".into(), "y".into());
+        let sy = settings(&o).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("y"), dir.path().join("x"));
+        let iy = write_case_atomically(&scene, &sy, &a).unwrap();
+        let ix = write_case_atomically(&permuted(&scene, 1), &sx, &b).unwrap();
+        assert_eq!(
+            (iy.flow_direction.as_str(), ix.flow_direction.as_str()),
+            ("y", "x")
+        );
+        assert_eq!(iy.box_edges_m, [1.1e-3, 0.9e-3, 1.0e-3]);
+        for f in [
+            "constant/triSurface/fluid.stl",
+            "system/blockMeshDict",
+            "system/snappyHexMeshDict",
+            "constant/fvOptions",
+            "system/controlDict",
+        ] {
+            let (ta, tb) = (
+                std::fs::read(a.join(f)).unwrap(),
+                std::fs::read(b.join(f)).unwrap(),
+            );
+            assert!(ta == tb, "{f} differs");
+        }
     }
 }

@@ -41,6 +41,8 @@ impl Default for Criteria {
 pub struct PermeabilityReport {
     /// The case directory.
     pub case: PathBuf,
+    /// Scene axis of the flow (`x`, `y`, `z`; the case's own x axis).
+    pub direction: String,
     /// K = ν·U_darcy/f, m².
     pub permeability_m2: f64,
     /// K from the cross-section flux instead, m².
@@ -228,6 +230,7 @@ pub fn read_case(case: &Path, c: &Criteria) -> Result<PermeabilityReport, FoamEr
     let permeability_flux_m2 = flux.map(|(_, q)| info.nu_m2_s * (-q / area_case * u) / info.body_force_m_s2);
     Ok(PermeabilityReport {
         case: case.to_path_buf(),
+        direction: info.flow_direction.clone(),
         permeability_m2: k,
         permeability_flux_m2,
         porosity_mesh,
@@ -254,17 +257,18 @@ impl PermeabilityReport {
     pub fn summary(&self) -> String {
         let flux = match self.permeability_flux_m2 {
             Some(kf) => format!(
-                " (from the x = 0 flux: {kf:.4e} m², {:+.2e} relative)",
+                " (from the flux through the inlet side: {kf:.4e} m², {:+.2e} relative)",
                 (kf - self.permeability_m2) / self.permeability_m2
             ),
             None => String::new(),
         };
         format!(
-            "permeability K = {:.4e} m²{flux}\n\
+            "permeability K along {} = {:.4e} m²{flux}\n\
              porosity: meshed {:.5} vs exact {:.5} ({:+.2} %)\n\
              Re = {:.3e} (Darcy velocity {:.4e} m/s, mean diameter; body force {} m/s²)\n\
              flow rate {}: largest relative change {:.2e} over the last {} of {} iterations; residual controls {}\n\
              mesh: {} cells, coupled points {}, failed checks {}",
+            self.direction,
             self.permeability_m2,
             self.porosity_mesh,
             self.porosity_exact,
