@@ -193,8 +193,10 @@ pub struct RunArgs {
     /// STL: write binary STL (stl_io) instead of ASCII with named patches.
     #[arg(long)]
     pub stl_binary: bool,
-    /// STL engine: `default` (tessellate the exact B-rep) or `manifold` (Boolean union of
-    /// polyhedral spheres and their periodic images with the box, manifold-rust).
+    /// STL engine: `default` (tessellate the exact B-rep), `manifold` (Boolean union of
+    /// polyhedral spheres and their periodic images with the box, manifold-rust) or
+    /// `manifold-cpp` (the same with the C++ Manifold library; builds with `--features
+    /// manifold-ffi` only).
     #[arg(long)]
     pub stl_engine: Option<String>,
     /// STL, manifold engine: segments per great circle of each polyhedral sphere (a multiple

@@ -17,7 +17,9 @@
 //!   box side (isolated closed pores; the solid is then solid there too).
 //! * `extra["stl-engine"]` = `exact` (default) | `manifold`: polyhedral spheres (volume-corrected
 //!   radii) unioned with `manifold-rust` (see [`manifold_engine`]); `tolerance`, `max-edge` and
-//!   `closed-pores = drop` do not apply to it.
+//!   `closed-pores = drop` do not apply to it. `manifold-cpp`: the same with the C++ Manifold
+//!   library (cargo feature `manifold-ffi`, see `manifold_cpp.rs`); a build without the
+//!   feature refuses it with a clear error.
 //! * `extra["stl-segments"]` (manifold engine): circular segments of each polyhedral sphere, a
 //!   multiple of 4 in 8..=1024; default 32.
 //! * `extra["stl-clip"]` = `box` (default) | `none`: `none` writes only `PREFIX_fluid.stl`,
@@ -34,6 +36,8 @@ pub mod check;
 mod discretise;
 mod face_mesh;
 mod geom;
+#[cfg(feature = "manifold-ffi")]
+pub mod manifold_cpp;
 pub mod manifold_engine;
 pub mod manifold_weld;
 mod periodic;
@@ -148,7 +152,13 @@ pub enum Engine {
     Exact,
     /// Polyhedral spheres unioned with `manifold-rust` ([`manifold_engine`]).
     Manifold,
+    /// The same with the C++ Manifold library (`manifold_cpp`, feature `manifold-ffi`).
+    #[cfg(feature = "manifold-ffi")]
+    ManifoldCpp,
 }
+
+/// Why `stl-engine = manifold-cpp` is refused by a build without the feature.
+pub const NO_CPP_MANIFOLD: &str = "this build has no C++ Manifold: rebuild with --features manifold-ffi";
 
 fn bad(name: &str, value: &str, message: &str) -> StlError {
     StlError::BadOption {
@@ -218,10 +228,22 @@ pub fn settings(scene: &Scene, options: &ExportOptions) -> Result<Settings, StlE
             )),
             None | Some("exact") | Some("default") => Engine::Exact,
             Some("manifold") => Engine::Manifold,
-            Some(v) => return Err(bad("stl-engine", v, "use exact or manifold")),
+            #[cfg(not(feature = "manifold-ffi"))]
+            Some(v @ "manifold-cpp") => return Err(bad("stl-engine", v, NO_CPP_MANIFOLD)),
+            #[cfg(feature = "manifold-ffi")]
+            Some(v @ "manifold-cpp") if !clip_to_box => {
+                return Err(bad(
+                    "stl-engine",
+                    v,
+                    "stl-clip none is made by the manifold engine only (use stl-engine manifold)",
+                ))
+            }
+            #[cfg(feature = "manifold-ffi")]
+            Some("manifold-cpp") => Engine::ManifoldCpp,
+            Some(v) => return Err(bad("stl-engine", v, "use exact, manifold or manifold-cpp")),
         };
     let segments = manifold_engine::parse_segments(x.get("stl-segments").map(|s| s.as_str()))?;
-    if engine == Engine::Manifold {
+    if engine != Engine::Exact {
         if let Some(v) = x.get("max-edge") {
             return Err(bad(
                 "max-edge",
@@ -367,7 +389,7 @@ impl Exporter for StlExporter {
         if !s.clip_to_box {
             return export_unclipped(scene, &s, prefix, out);
         }
-        if s.engine == Engine::Manifold {
+        if s.engine != Engine::Exact {
             return export_manifold(scene, &s, &exact, prefix, out);
         }
         let p = mesh_pair(scene, &s)?;
@@ -535,7 +557,11 @@ fn export_manifold(
     prefix: &Path,
     out: &mut OutputSet,
 ) -> Result<Vec<CheckOutcome>, PluginError> {
-    let raw = manifold_engine::mesh_pair_manifold(scene, s.segments)?;
+    let raw = match s.engine {
+        #[cfg(feature = "manifold-ffi")]
+        Engine::ManifoldCpp => manifold_cpp::mesh_pair_cpp(scene, s.segments)?,
+        _ => manifold_engine::mesh_pair_manifold(scene, s.segments)?,
+    };
     let mut welded = raw.clone();
     manifold_weld::weld_pair(&mut welded.fluid, &mut welded.solid, scene);
     let (files, outcomes) = stage_manifold(scene, s, &welded, exact, prefix, None)?;
@@ -678,7 +704,13 @@ fn check_manifold(
         check::periodic_outcome(solid.0, &ms, lo, hi),
     ];
     out.extend(check::pair_outcomes((fluid.0, &mf, &ff), (solid.0, &ms, &fs)));
-    // Exact volumes: Σ_i δ_i·A_i·1.1 (see `manifold_engine`), plus f32 rounding for binary.
+    // Exact volumes: Σ_i δ_i·A_i·1.1 (see `manifold_engine`), plus f32 rounding for binary,
+    // plus the rounding of the engine's own output (`coord_rounding_rel` u, f32 for the C++
+    // library): every interface node lies within √3·u·M of its f64 position (M the largest
+    // |box coordinate|, ≥ edge/2; box-plane nodes are snapped back onto their plane), and the
+    // library's cleanup of the rounded mesh only swaps edges of triangles flatter than 2·u·M
+    // (`manifold_cpp`), so the volume moves by at most (√3 + 2)·u·M × the mesh's interface
+    // area; 8·u·M·A_exact covers that for a mesh area up to twice the exact one.
     let k3 = k * k * k;
     let mut bound = 0.0;
     for (sp, m) in scene.spheres.iter().zip(&exact.per_sphere) {
@@ -689,7 +721,11 @@ fn check_manifold(
     } else {
         0.0
     };
-    let bound = bound * 1.1 + 1e-12 * exact.box_volume + f32_term;
+    let m_coord = (0..3)
+        .map(|a| b.origin[a].abs().max((b.origin[a] + b.edges[a]).abs()))
+        .fold(0.0, f64::max);
+    let engine_rounding = 8.0 * p.coord_rounding_rel * m_coord * exact.interface_area;
+    let bound = bound * 1.1 + 1e-12 * exact.box_volume + f32_term + engine_rounding;
     let vf_exact = exact.union_volume;
     let vs_exact = exact.box_volume - exact.union_volume;
     for (path, fig, vx, name) in [
@@ -710,13 +746,15 @@ fn check_manifold(
         f.insert("max_deviation_rel".into(), p.max_deviation_rel);
         f.insert("interface_area_exact_m2".into(), exact.interface_area);
         f.insert("boolean_seconds".into(), p.boolean_seconds);
+        f.insert("engine_rounding_m3".into(), engine_rounding);
         out.push(CheckOutcome {
             name: "stl-volume".into(),
             file: path.to_path_buf(),
             passed: err.abs() <= bound,
             figures: f,
             message: format!(
-                "{name} (manifold engine, {} segments, {} spheres, radii volume-corrected ×{:.6}): mesh {:e} m³ vs exact {:e} m³: error {:+.3e} m³ ({:+.2e} relative), bound Σ δ·A·1.1 = {:.3e} m³ (δ/r = {:.4})",
+                "{name} ({} engine, {} segments, {} spheres, radii volume-corrected ×{:.6}): mesh {:e} m³ vs exact {:e} m³: error {:+.3e} m³ ({:+.2e} relative), bound Σ δ·A·1.1 = {:.3e} m³ (δ/r = {:.4})",
+                p.engine,
                 p.segments,
                 p.instances,
                 p.radius_scale,

@@ -68,6 +68,12 @@ pub struct ManifoldPair {
     pub max_deviation_rel: f64,
     /// Seconds in the union and the two box booleans.
     pub boolean_seconds: f64,
+    /// The engine's `stl-engine` name (`manifold`, `manifold-cpp`), for the check messages.
+    pub engine: &'static str,
+    /// Relative rounding of the engine's output coordinates before the box-plane snap: 0 for
+    /// f64 output (`manifold-rust`), `2⁻²⁴` (half an f32 ulp) for the C++ library's f32 mesh;
+    /// the volume check adds the volume it can move (see `check_manifold` in lib.rs).
+    pub coord_rounding_rel: f64,
 }
 
 /// Parse `stl-segments`: a multiple of 4 in 8..=1024 (Manifold's sphere subdivides each
@@ -161,7 +167,70 @@ pub fn unit_sphere(segments: u32) -> (Manifold, f64, f64) {
     (unit, k, dev)
 }
 
-fn region(m: &Manifold, scene: &Scene, what: &str) -> Result<RegionNodes, StlError> {
+/// One region from an engine's output mesh: `nodes` in metres as the engine produced them,
+/// `tris` its triangles. Coordinates within `snap[a]` of box plane `a` are moved exactly onto
+/// it; a triangle whose three nodes lie on one box plane belongs to that side's patch, every
+/// other one to `interface`; the triangles are sorted by patch (stable). An empty region or a
+/// triangle naming a node that does not exist is an error (`what` names the region).
+pub(crate) fn region(
+    mut nodes: Vec<P>,
+    tris: impl IntoIterator<Item = [u64; 3]>,
+    scene: &Scene,
+    snap: [f64; 3],
+    what: &str,
+) -> Result<RegionNodes, StlError> {
+    let b = &scene.periodic_box;
+    let lo = b.origin;
+    let hi = [
+        b.origin[0] + b.edges[0],
+        b.origin[1] + b.edges[1],
+        b.origin[2] + b.edges[2],
+    ];
+    for p in nodes.iter_mut() {
+        for a in 0..3 {
+            if (p[a] - lo[a]).abs() <= snap[a] {
+                p[a] = lo[a];
+            } else if (p[a] - hi[a]).abs() <= snap[a] {
+                p[a] = hi[a];
+            }
+        }
+    }
+    if nodes.len() > u32::MAX as usize {
+        return Err(StlError::TooLarge(nodes.len()));
+    }
+    let n = nodes.len() as u64;
+    let mut out: Vec<(Patch, [u32; 3])> = Vec::new();
+    for t in tris {
+        if t.iter().any(|&i| i >= n) {
+            return Err(StlError::BadScene(format!(
+                "manifold engine: {what}: a triangle names node {} of {n}",
+                t.iter().max().copied().unwrap_or(0)
+            )));
+        }
+        let tr = t.map(|i| i as u32);
+        let v = tr.map(|i| nodes[i as usize]);
+        let mut patch: Patch = 0;
+        for a in 0..3 {
+            if v.iter().all(|p| p[a] == lo[a]) {
+                patch = 1 + 2 * a as u8;
+            } else if v.iter().all(|p| p[a] == hi[a]) {
+                patch = 2 + 2 * a as u8;
+            }
+        }
+        out.push((patch, tr));
+    }
+    out.sort_by_key(|t| t.0);
+    if out.is_empty() {
+        return Err(StlError::BadScene(format!("manifold engine: {what} is empty")));
+    }
+    Ok(RegionNodes {
+        nodes,
+        mesh: RegionMesh { tris: out },
+    })
+}
+
+/// `region` of a `manifold-rust` Boolean result (f64 output: snapping within 1e-9 × edge).
+fn region_rust(m: &Manifold, scene: &Scene, what: &str) -> Result<RegionNodes, StlError> {
     if m.status() != MfError::NoError {
         return Err(StlError::BadScene(format!(
             "manifold engine: {what}: boolean failed ({:?})",
@@ -170,57 +239,18 @@ fn region(m: &Manifold, scene: &Scene, what: &str) -> Result<RegionNodes, StlErr
     }
     let g = m.get_mesh_gl64(-1);
     let np = (g.num_prop as usize).max(3);
-    let b = &scene.periodic_box;
-    let lo = b.origin;
-    let hi = [
-        b.origin[0] + b.edges[0],
-        b.origin[1] + b.edges[1],
-        b.origin[2] + b.edges[2],
-    ];
     let nodes: Vec<P> = g
         .vert_properties
         .chunks_exact(np)
-        .map(|v| {
-            let mut p = [v[0], v[1], v[2]];
-            for a in 0..3 {
-                let eps = 1e-9 * b.edges[a];
-                if (p[a] - lo[a]).abs() <= eps {
-                    p[a] = lo[a];
-                } else if (p[a] - hi[a]).abs() <= eps {
-                    p[a] = hi[a];
-                }
-            }
-            p
-        })
+        .map(|v| [v[0], v[1], v[2]])
         .collect();
-    if nodes.len() > u32::MAX as usize {
-        return Err(StlError::TooLarge(nodes.len()));
-    }
-    let mut tris: Vec<(Patch, [u32; 3])> = g
-        .tri_verts
-        .chunks_exact(3)
-        .map(|t| {
-            let tr = [t[0] as u32, t[1] as u32, t[2] as u32];
-            let v = tr.map(|i| nodes[i as usize]);
-            let mut patch: Patch = 0;
-            for a in 0..3 {
-                if v.iter().all(|p| p[a] == lo[a]) {
-                    patch = 1 + 2 * a as u8;
-                } else if v.iter().all(|p| p[a] == hi[a]) {
-                    patch = 2 + 2 * a as u8;
-                }
-            }
-            (patch, tr)
-        })
-        .collect();
-    tris.sort_by_key(|t| t.0);
-    if tris.is_empty() {
-        return Err(StlError::BadScene(format!("manifold engine: {what} is empty")));
-    }
-    Ok(RegionNodes {
-        nodes,
-        mesh: RegionMesh { tris },
-    })
+    let tris = g.tri_verts.chunks_exact(3).map(|t| [t[0], t[1], t[2]]);
+    region(nodes, tris, scene, snap_f64(scene), what)
+}
+
+/// Box-plane snapping distance of an engine with f64 output: `1e-9 × edge` per axis.
+pub(crate) fn snap_f64(scene: &Scene) -> [f64; 3] {
+    scene.periodic_box.edges.map(|e| 1e-9 * e)
 }
 
 /// The union of every scene sphere and every periodic image meeting the box
@@ -269,8 +299,8 @@ pub fn mesh_pair_manifold(scene: &Scene, segments: u32) -> Result<ManifoldPair, 
     ));
     let (f, s) = rayon::join(|| union.intersection(&cube), || cube.difference(&union));
     let boolean_seconds = union_seconds + clock.elapsed().as_secs_f64();
-    let fluid = region(&f, scene, "fluid (union ∩ box)")?;
-    let solid = region(&s, scene, "solid (box − union)")?;
+    let fluid = region_rust(&f, scene, "fluid (union ∩ box)")?;
+    let solid = region_rust(&s, scene, "solid (box − union)")?;
     Ok(ManifoldPair {
         fluid,
         solid,
@@ -279,6 +309,8 @@ pub fn mesh_pair_manifold(scene: &Scene, segments: u32) -> Result<ManifoldPair, 
         radius_scale: k,
         max_deviation_rel: dev,
         boolean_seconds,
+        engine: "manifold",
+        coord_rounding_rel: 0.0,
     })
 }
 
