@@ -65,16 +65,61 @@ fn shell_rows(m: [i64; 3], half: bool) -> Vec<[i64; 4]> {
     v
 }
 
+/// ⌊x⌋ for finite x within the i64 range, without a libm call (the default x86-64 target
+/// has no SSE4.1 `roundsd`; `floor` was a function call per use in the scan).
+#[inline]
+fn ifloor(x: f64) -> i64 {
+    let v = x as i64;
+    if (v as f64) > x {
+        v - 1
+    } else {
+        v
+    }
+}
+
+/// (g div n, g mod n) (Euclidean) without an integer division in the common cases.
+#[inline]
+fn wrap_div(g: i64, n: i64) -> (i64, i64) {
+    if (0..n).contains(&g) {
+        (0, g)
+    } else if (-n..0).contains(&g) {
+        (-1, g + n)
+    } else if (n..2 * n).contains(&g) {
+        (1, g - n)
+    } else {
+        (g.div_euclid(n), g.rem_euclid(n))
+    }
+}
+
 /// All (pair, image) with centre distance < `r_i + r_j + extra`.
 ///
 /// `pos` must lie in `[0, edges)` (subtract the box origin and wrap first); `edges` > 0.
 /// The output order is deterministic (by i, then by cell offset, then by j) and does not
 /// depend on the number of threads.
 pub fn periodic_pairs(pos: &[[f64; 3]], radii: &[f64], edges: [f64; 3], extra: f64) -> Vec<PairImage> {
+    let parts = periodic_pairs_parts(pos, radii, edges, extra);
+    if parts.len() == 1 {
+        return parts.into_iter().next().unwrap_or_default();
+    }
+    let mut out = Vec::with_capacity(parts.iter().map(Vec::len).sum());
+    for p in parts {
+        out.extend_from_slice(&p);
+    }
+    out
+}
+
+/// [`periodic_pairs`] as consecutive parts (their concatenation is its output), so that a
+/// caller can convert them in parallel into its own reused buffer.
+pub fn periodic_pairs_parts(
+    pos: &[[f64; 3]],
+    radii: &[f64],
+    edges: [f64; 3],
+    extra: f64,
+) -> Vec<Vec<PairImage>> {
     let n = pos.len();
     assert_eq!(n, radii.len());
     if n == 0 {
-        return Vec::new();
+        return vec![Vec::new()];
     }
     let r_max = radii.iter().cloned().fold(0.0, f64::max);
     let cut = (2.0 * r_max + extra).max(f64::MIN_POSITIVE);
@@ -93,8 +138,8 @@ pub fn periodic_pairs(pos: &[[f64; 3]], radii: &[f64], edges: [f64; 3], extra: f
     let cell_of = |p: &[f64; 3]| -> [usize; 3] {
         let mut c = [0usize; 3];
         for k in 0..3 {
-            let v = (p[k] / w[k]).floor();
-            c[k] = if v < 0.0 { 0 } else { (v as usize).min(nc[k] - 1) };
+            let v = ifloor(p[k] / w[k]);
+            c[k] = if v < 0 { 0 } else { (v as usize).min(nc[k] - 1) };
         }
         c
     };
@@ -183,22 +228,46 @@ pub fn periodic_pairs(pos: &[[f64; 3]], radii: &[f64], edges: [f64; 3], extra: f
             }
         }
     };
+    // Distance from coordinate `x` to the (unwrapped) cell interval [g·w, (g+1)·w].
+    let gap = |x: f64, g: i64, w: f64| {
+        let (lo, hi) = (g as f64 * w, (g + 1) as f64 * w);
+        (lo - x).max(x - hi).max(0.0)
+    };
     let scan = |i: usize, out: &mut Vec<PairImage>| {
         let c = cells[i];
+        let pi = pos[i];
+        // Only the cells that meet the ball of radius r_i + r_max + extra around ball i can
+        // hold a partner (a per-ball cutoff, not 2 r_max + extra; and the shell's rows and
+        // z runs trimmed to that ball). The margin keeps the pruning conservative under
+        // rounding, so the output is exactly the list of the full shell scan, in its order
+        // (measured: ~3× fewer candidates for the paper's polydispersity).
+        let cut_i = radii[i] + r_max + extra;
+        let cut_m = cut_i + 1e-9 * (cut_i + w[0] + w[1] + w[2]);
+        let cut2 = cut_m * cut_m;
         if half {
             let l = lin(c);
             visit(i, l, l, [0; 3], true, out);
         }
         for row in &rows {
+            let gx = c[0] as i64 + row[0];
+            let gy = c[1] as i64 + row[1];
+            let (dx, dy) = (gap(pi[0], gx, w[0]), gap(pi[1], gy, w[1]));
+            let rxy = dx * dx + dy * dy;
+            if rxy >= cut2 {
+                continue;
+            }
+            let h = (cut2 - rxy).sqrt();
+            let z_lo = ifloor((pi[2] - h) / w[2]);
+            let z_hi = ifloor((pi[2] + h) / w[2]);
             let (cx, sx) = wrap_tables[0][c[0] * (2 * m[0] as usize + 1) + (row[0] + m[0]) as usize];
             let (cy, sy) = wrap_tables[1][c[1] * (2 * m[1] as usize + 1) + (row[1] + m[1]) as usize];
             let base = lin([cx, cy, 0]);
             // Split the z range into runs of one image shift each (bounded: g advances).
-            let (mut g, end) = (c[2] as i64 + row[2], c[2] as i64 + row[3]);
+            let (mut g, end) = ((c[2] as i64 + row[2]).max(z_lo), (c[2] as i64 + row[3]).min(z_hi));
             while g <= end {
-                let sz = g.div_euclid(nz);
+                let (sz, cz) = wrap_div(g, nz);
                 let run_end = end.min((sz + 1) * nz - 1);
-                let cz = g.rem_euclid(nz) as usize;
+                let cz = cz as usize;
                 let len = (run_end - g) as usize;
                 visit(i, base + cz, base + cz + len, [sx, sy, sz as i32], false, out);
                 g = run_end + 1;
@@ -211,9 +280,9 @@ pub fn periodic_pairs(pos: &[[f64; 3]], radii: &[f64], edges: [f64; 3], extra: f
         for i in 0..n {
             scan(i, &mut out);
         }
-        return out;
+        return vec![out];
     }
-    let parts: Vec<Vec<PairImage>> = (0..n.div_ceil(CHUNK))
+    (0..n.div_ceil(CHUNK))
         .into_par_iter()
         .map(|b| {
             let mut out = Vec::with_capacity(8 * CHUNK);
@@ -222,12 +291,7 @@ pub fn periodic_pairs(pos: &[[f64; 3]], radii: &[f64], edges: [f64; 3], extra: f
             }
             out
         })
-        .collect();
-    let mut out = Vec::with_capacity(parts.iter().map(Vec::len).sum());
-    for p in parts {
-        out.extend_from_slice(&p);
-    }
-    out
+        .collect()
 }
 
 #[cfg(test)]

@@ -56,13 +56,42 @@ fn converged(e: &Eval, o: &MinOptions) -> bool {
     e.max_net_force <= o.abs_tol || (e.contacts > 0 && e.max_net_force <= o.rel_tol * e.mean_force)
 }
 
-/// out = B v for per-bubble symmetric 3×3 blocks B (xx, xy, xz, yy, yz, zz).
-pub(super) fn apply_blocks(blocks: &[[f64; 6]], v: &[f64], out: &mut [f64]) {
+fn apply_blocks_seq(blocks: &[[f64; 6]], v: &[f64], out: &mut [f64]) {
     for ((b, x), y) in blocks.iter().zip(v.chunks_exact(3)).zip(out.chunks_exact_mut(3)) {
         y[0] = b[0] * x[0] + b[1] * x[1] + b[2] * x[2];
         y[1] = b[1] * x[0] + b[3] * x[1] + b[4] * x[2];
         y[2] = b[2] * x[0] + b[4] * x[1] + b[5] * x[2];
     }
+}
+
+/// out = B v for per-bubble symmetric 3×3 blocks B (xx, xy, xz, yy, yz, zz); per-bubble
+/// results, so the parallel chunks give the same bits as one sequential pass.
+pub(super) fn apply_blocks(blocks: &[[f64; 6]], v: &[f64], out: &mut [f64]) {
+    if v.len() < PAR_MIN_LEN {
+        return apply_blocks_seq(blocks, v, out);
+    }
+    let c = VEC_CHUNK / 3 * 3;
+    blocks
+        .par_chunks(c / 3)
+        .zip(v.par_chunks(c))
+        .zip(out.par_chunks_mut(c))
+        .for_each(|((b, x), y)| apply_blocks_seq(b, x, y));
+}
+
+/// out[k] = f(a[k], b[k]) elementwise, in parallel chunks for long vectors.
+pub(super) fn zip_map(out: &mut [f64], a: &[f64], b: &[f64], f: impl Fn(f64, f64) -> f64 + Sync) {
+    let seq = |o: &mut [f64], x: &[f64], y: &[f64]| {
+        for ((ok, xk), yk) in o.iter_mut().zip(x).zip(y) {
+            *ok = f(*xk, *yk);
+        }
+    };
+    if out.len() < PAR_MIN_LEN {
+        return seq(out, a, b);
+    }
+    out.par_chunks_mut(VEC_CHUNK)
+        .zip(a.par_chunks(VEC_CHUNK))
+        .zip(b.par_chunks(VEC_CHUNK))
+        .for_each(|((o, x), y)| seq(o, x, y));
 }
 
 /// Vectors at least this long are processed in parallel, in fixed chunks of [`VEC_CHUNK`]
@@ -156,11 +185,9 @@ pub(super) fn line_search(
     x0.clone_from(&sys.pos);
     let noise = 1e-13 * e0.abs() + 1e-300;
     for _ in 0..40 {
-        for (x, (a, dv)) in sys.pos.iter_mut().zip(x0.iter().zip(d.chunks_exact(3))) {
-            for k in 0..3 {
-                x[k] = a[k] + alpha * dv[k];
-            }
-        }
+        zip_map(sys.pos.as_flattened_mut(), x0.as_flattened(), d, |a, dv| {
+            a + alpha * dv
+        });
         let e1 = sys.evaluate(gn);
         if e1.energy <= e0 + 1e-4 * alpha * gd + noise {
             return Some(e1);
@@ -217,9 +244,7 @@ pub fn lbfgs(sys: &mut System, o: &MinOptions) -> MinResult {
         {
             let q = d.as_flattened_mut();
             let gf = g.as_flattened();
-            for (qk, gk) in q.iter_mut().zip(gf) {
-                *qk = -gk;
-            }
+            zip_map(q, gf, gf, |gk, _| -gk);
             let k = s_hist.len();
             let mut sq = if k > 0 { dot(&s_hist[k - 1], q) } else { 0.0 };
             for h in (0..k).rev() {
@@ -236,9 +261,7 @@ pub fn lbfgs(sys: &mut System, o: &MinOptions) -> MinResult {
                     1.0
                 };
                 apply_blocks(&sys.blocks, q, &mut py);
-                for (qk, pk) in q.iter_mut().zip(&py) {
-                    *qk = gamma * pk;
-                }
+                zip_map(q, &py, &py, |pk, _| gamma * pk);
             } else {
                 let gamma = if k > 0 {
                     let y = &y_hist[k - 1];
@@ -281,16 +304,10 @@ pub fn lbfgs(sys: &mut System, o: &MinOptions) -> MinResult {
                     y = y_hist.remove(0);
                     rho.remove(0);
                 }
-                s.clear();
-                y.clear();
-                s.extend(
-                    sys.pos
-                        .as_flattened()
-                        .iter()
-                        .zip(x0.as_flattened())
-                        .map(|(a, b)| a - b),
-                );
-                y.extend(gn.as_flattened().iter().zip(g.as_flattened()).map(|(a, b)| a - b));
+                s.resize(3 * n, 0.0);
+                y.resize(3 * n, 0.0);
+                zip_map(&mut s, sys.pos.as_flattened(), x0.as_flattened(), |a, b| a - b);
+                zip_map(&mut y, gn.as_flattened(), g.as_flattened(), |a, b| a - b);
                 let sy = dot(&s, &y);
                 if sy > 1e-16 * dot(&s, &s).sqrt() * dot(&y, &y).sqrt() && sy > 0.0 {
                     rho.push(1.0 / sy);

@@ -43,37 +43,37 @@ impl Hessian {
     pub fn assemble(sys: &System) -> Hessian {
         let mut blocks = Vec::new();
         let mut ksum = 0.0;
-        for (p, s) in sys.pairs.iter().zip(&sys.slots) {
-            if s.f <= 0.0 || p.i == p.j {
-                continue;
+        // The overlapping pairs of the last evaluation, in list order (the ranges in order).
+        let m = sys.pairs.len();
+        let parts = sys.near.len();
+        for (k, near) in sys.near.iter().enumerate() {
+            let ps = &sys.pairs[k * m / parts..(k + 1) * m / parts];
+            for q in near {
+                let p = &ps[q.pair as usize];
+                if q.f <= 0.0 || p.i == p.j {
+                    continue;
+                }
+                let (d, r, s) = (q.d, q.dist, q);
+                if r <= 0.0 {
+                    continue;
+                }
+                let n = [d[0] / r, d[1] / r, d[2] / r];
+                let t = s.f / r;
+                let c = s.k + t;
+                ksum += s.k;
+                blocks.push(Block {
+                    i: p.i,
+                    j: p.j,
+                    k: [
+                        c * n[0] * n[0] - t,
+                        c * n[0] * n[1],
+                        c * n[0] * n[2],
+                        c * n[1] * n[1] - t,
+                        c * n[1] * n[2],
+                        c * n[2] * n[2] - t,
+                    ],
+                });
             }
-            let a = sys.pos[p.i as usize];
-            let b = sys.pos[p.j as usize];
-            let d = [
-                b[0] + p.off[0] - a[0],
-                b[1] + p.off[1] - a[1],
-                b[2] + p.off[2] - a[2],
-            ];
-            let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-            if r <= 0.0 {
-                continue;
-            }
-            let n = [d[0] / r, d[1] / r, d[2] / r];
-            let t = s.f / r;
-            let c = s.k + t;
-            ksum += s.k;
-            blocks.push(Block {
-                i: p.i,
-                j: p.j,
-                k: [
-                    c * n[0] * n[0] - t,
-                    c * n[0] * n[1],
-                    c * n[0] * n[2],
-                    c * n[1] * n[1] - t,
-                    c * n[1] * n[2],
-                    c * n[2] * n[2] - t,
-                ],
-            });
         }
         let mean_stiffness = if blocks.is_empty() {
             1.0
@@ -318,6 +318,76 @@ mod tests {
             })
             .collect();
         System::new(pos, radii, edge, ContactSolver::ClosedForm)
+    }
+
+    /// Cost of one list rebuild and one evaluation (min over repetitions, robust to a shared
+    /// machine): `EVAL_N=100000 cargo test --release --lib eval_and_rebuild_cost -- --ignored
+    /// --nocapture`. Radii ~ the paper's recipe (normal, σ/μ = 0.3, truncated to 0.1–1.9).
+    #[test]
+    #[ignore]
+    fn eval_and_rebuild_cost() {
+        let n: usize = std::env::var("EVAL_N")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(20_000);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let radii: Vec<f64> = (0..n)
+            .map(|_| {
+                let (u, v): (f64, f64) = (rng.random_range(1e-12..1.0), rng.random_range(0.0..1.0));
+                let z = (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos();
+                (1.0 + 0.3 * z).clamp(0.1, 1.9)
+            })
+            .collect();
+        let vsum: f64 = radii
+            .iter()
+            .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r * r * r)
+            .sum();
+        let edge = (vsum / 0.82).cbrt();
+        let pos: Vec<[f64; 3]> = (0..n)
+            .map(|_| {
+                [
+                    rng.random_range(0.0..edge),
+                    rng.random_range(0.0..edge),
+                    rng.random_range(0.0..edge),
+                ]
+            })
+            .collect();
+        let order = super::super::order::z_order(&pos, edge);
+        let pos = super::super::order::permute(&pos, &order);
+        let radii = super::super::order::permute(&radii, &order);
+        let mut sys = System::new(pos, radii, edge, ContactSolver::ClosedForm);
+        let mut g = vec![[0.0; 3]; n];
+        let time = |f: &mut dyn FnMut()| {
+            (0..15)
+                .map(|_| {
+                    let t = std::time::Instant::now();
+                    f();
+                    t.elapsed().as_secs_f64()
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        let rb = time(&mut || sys.rebuild());
+        let (pp, rr) = (sys.pos.clone(), sys.radii.clone());
+        let grid = time(&mut || {
+            crate::contact::cells::periodic_pairs_parts(&pp, &rr, [edge; 3], 0.5);
+        });
+        println!("grid scan alone {:.2} ms", grid * 1e3);
+        sys.want_blocks = false;
+        let ev = time(&mut || {
+            sys.evaluate(&mut g);
+        });
+        sys.want_blocks = true;
+        let evb = time(&mut || {
+            sys.evaluate(&mut g);
+        });
+        println!(
+            "N {n}: pairs {} ({:.1}/bubble), rebuild {:.2} ms, evaluate {:.2} ms, with blocks {:.2} ms",
+            sys.pairs.len(),
+            sys.pairs.len() as f64 / n as f64,
+            rb * 1e3,
+            ev * 1e3,
+            evb * 1e3
+        );
     }
 
     #[test]

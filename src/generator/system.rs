@@ -5,44 +5,51 @@
 //! with the periodic cell grid only when a bubble moved more than half the skin.
 //!
 //! The pair list is split into a fixed number of ranges evaluated in parallel; each range
-//! writes its pairs' slots and sums its forces into its own buffer in pair order, and the
+//! lists its overlapping pairs and sums their forces into its own buffer in pair order, and the
 //! buffers are added in range order, so results are bit-identical for any number of threads.
 
-use crate::contact::cells::periodic_pairs;
+use crate::contact::cells::{periodic_pairs_parts, PairImage};
 use crate::contact::law::{log_factor_unchecked, pair_scaled_with_t, EXTENSION_SLOPE, T_MAX};
 use crate::contact::ContactSolver;
 use rayon::prelude::*;
 
+/// A Verlet pair (24 bytes: the list is streamed at every evaluation, and at N = 100 000
+/// its former 48-byte records plus a 56-byte slot per pair cleared at every evaluation
+/// no longer fit in cache): bubble i, bubble j, r_i + r_j, and the periodic image of j as
+/// whole box lengths (the offset is `shift · edge`, computed when used).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Pair {
     pub(super) i: u32,
     pub(super) j: u32,
-    pub(super) off: [f64; 3],
     pub(super) rsum: f64,
-    pub(super) rbar: f64,
+    pub(super) shift: [i16; 3],
 }
 
-/// Per-pair evaluation slot: force vector on j (= −force on i), |f|, energy.
+/// Per-pair evaluation result: force vector on j (= −force on i), |f|, energy.
 #[derive(Debug, Clone, Copy, Default)]
-pub(super) struct Slot {
-    pub(super) fv: [f64; 3],
-    pub(super) f: f64,
-    pub(super) u: f64,
-    pub(super) ratio: f64,
+struct Slot {
+    fv: [f64; 3],
+    f: f64,
+    u: f64,
+    ratio: f64,
     /// dF/dδ (scaled).
-    pub(super) k: f64,
+    k: f64,
 }
 
 /// An overlapping pair of one evaluation: its index in the range, centre-to-centre vector,
-/// distance, overlap δ, t = δ/4R̄ and L(t) (+∞ until computed, and beyond the law's end).
+/// distance, overlap δ, t = δ/4R̄ and L(t) (+∞ until computed, and beyond the law's end);
+/// after the force pass also its force |F| and stiffness dF/dδ (what the Newton–CG
+/// Hessian needs: only overlapping pairs carry results, there are no per-pair slots).
 #[derive(Debug, Clone, Copy)]
-struct Near {
-    pair: u32,
-    d: [f64; 3],
-    dist: f64,
+pub(super) struct Near {
+    pub(super) pair: u32,
+    pub(super) d: [f64; 3],
+    pub(super) dist: f64,
     delta: f64,
     t: f64,
     l: f64,
+    pub(super) f: f64,
+    pub(super) k: f64,
 }
 
 /// Outcome of one energy/gradient evaluation.
@@ -90,13 +97,15 @@ pub struct System {
     pub solver: ContactSolver,
     pub potential: Potential,
     pub(super) pairs: Vec<Pair>,
-    pub(super) slots: Vec<Slot>,
     /// Per-range force (and block) buffers of [`System::evaluate`], PARTS × N each.
     part_grad: Vec<[f64; 3]>,
     part_blocks: Vec<[f64; 6]>,
-    /// Per-range lists of overlapping pairs (reused between evaluations).
-    near: Vec<Vec<Near>>,
+    /// Per-range lists of overlapping pairs of the last evaluation, in pair order (ranges
+    /// in order: together the overlapping pairs in list order).
+    pub(super) near: Vec<Vec<Near>>,
     ref_pos: Vec<[f64; 3]>,
+    /// Coarse cells of the centres at the last rebuild, for the relative-displacement test.
+    coarse: Option<Coarse>,
     /// Verlet-list rebuilds so far.
     pub rebuilds: usize,
     /// Energy/gradient evaluations so far.
@@ -108,17 +117,171 @@ pub struct System {
 }
 
 const PAR_MIN_PAIRS: usize = 4096;
+
+/// Largest displacement since the rebuild for which [`Coarse::still_valid`] applies.
+const COARSE_U_MAX: f64 = 1.0;
+
+/// Coarse cubic cells (side ≥ 2 r_max + 2 [`COARSE_U_MAX`]) of the centres at the last list
+/// rebuild, for a sharper exact Verlet test than the two largest displacements.
+///
+/// A pair missing from the list had d₀ ≥ r_i + r_j + skin; it can overlap now only if
+/// |Δ_i − Δ_j| ≥ skin (Δ: displacement since the rebuild), and then d₀ < 2 r_max + 2 u_max,
+/// so i and j sat in the same or adjacent coarse cells. With m_C the mean displacement of
+/// cell C and r_C (r′_C) the largest (second largest) |Δ − m_C| in it,
+/// |Δ_i − Δ_j| ≤ r_A + |m_A − m_B| + r_B for adjacent cells, ≤ r_A + r′_A within a cell.
+/// So the list is still valid while those bounds stay below the skin: a collective
+/// (long-wavelength) motion, which the absolute test counts in full, does not force a rebuild.
+struct Coarse {
+    nc: usize,
+    /// Bubbles by cell (CSR).
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl Coarse {
+    fn new(wrapped: &[[f64; 3]], radii: &[f64], edge: f64) -> Option<Coarse> {
+        let r_max = radii.iter().cloned().fold(0.0, f64::max);
+        let side = 2.0 * r_max + 2.0 * COARSE_U_MAX;
+        let nc = (edge / side).floor();
+        if nc.is_nan() || nc < 3.0 {
+            return None;
+        }
+        // Larger cells stay valid (side ≥ the bound); at most 256³ cells.
+        let nc = nc.min(256.0) as usize;
+        let w = edge / nc as f64;
+        let cell = |p: &[f64; 3]| {
+            let c = p.map(|x| ((x / w).floor().max(0.0) as usize).min(nc - 1));
+            (c[0] * nc + c[1]) * nc + c[2]
+        };
+        let ncell = nc * nc * nc;
+        let mut start = vec![0u32; ncell + 1];
+        let cells: Vec<usize> = wrapped.iter().map(cell).collect();
+        for &c in &cells {
+            start[c + 1] += 1;
+        }
+        for k in 0..ncell {
+            start[k + 1] += start[k];
+        }
+        let mut fill = start.clone();
+        let mut items = vec![0u32; wrapped.len()];
+        for (i, &c) in cells.iter().enumerate() {
+            items[fill[c] as usize] = i as u32;
+            fill[c] += 1;
+        }
+        Some(Coarse { nc, start, items })
+    }
+
+    /// The test of the type docs (sequential, fixed order; a small margin against rounding).
+    fn still_valid(&self, pos: &[[f64; 3]], refp: &[[f64; 3]], skin: f64) -> bool {
+        let nc = self.nc;
+        let ncell = nc * nc * nc;
+        let lim = skin * (1.0 - 1e-9);
+        let disp = |i: usize| {
+            let (p, q) = (pos[i], refp[i]);
+            [p[0] - q[0], p[1] - q[1], p[2] - q[2]]
+        };
+        // Per cell: mean displacement, largest and second largest deviation from it
+        // (independent per cell: in parallel for large N, the same values).
+        let per_cell = |c: usize| -> ([f64; 3], f64, f64) {
+            let members = &self.items[self.start[c] as usize..self.start[c + 1] as usize];
+            if members.is_empty() {
+                return ([0.0; 3], 0.0, 0.0);
+            }
+            let mut m = [0.0; 3];
+            for &i in members {
+                let d = disp(i as usize);
+                m = [m[0] + d[0], m[1] + d[1], m[2] + d[2]];
+            }
+            let inv = 1.0 / members.len() as f64;
+            m = m.map(|v| v * inv);
+            let (mut a, mut b) = (0.0f64, 0.0f64);
+            for &i in members {
+                let d = disp(i as usize);
+                let e = [d[0] - m[0], d[1] - m[1], d[2] - m[2]];
+                let x = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
+                if x > b {
+                    if x > a {
+                        b = a;
+                        a = x;
+                    } else {
+                        b = x;
+                    }
+                }
+            }
+            (m, a, b)
+        };
+        let stats: Vec<([f64; 3], f64, f64)> = if pos.len() >= PAR_MIN_BUBBLES {
+            (0..ncell).into_par_iter().map(per_cell).collect()
+        } else {
+            (0..ncell).map(per_cell).collect()
+        };
+        if stats.iter().any(|&(_, a, b)| a + b >= lim) {
+            return false;
+        }
+        let mean: Vec<[f64; 3]> = stats.iter().map(|s| s.0).collect();
+        let r1: Vec<f64> = stats.iter().map(|s| s.1).collect();
+        let idx = |x: usize, y: usize, z: usize| (x * nc + y) * nc + z;
+        for x in 0..nc {
+            for y in 0..nc {
+                for z in 0..nc {
+                    let a = idx(x, y, z);
+                    if self.start[a] == self.start[a + 1] {
+                        continue;
+                    }
+                    // Half of the 26 neighbours suffices (the bound is symmetric).
+                    for o in HALF_NEIGHBOURS {
+                        let wrap = |c: usize, o: i64| ((c as i64 + o + nc as i64) % nc as i64) as usize;
+                        let b = idx(wrap(x, o[0]), wrap(y, o[1]), wrap(z, o[2]));
+                        if self.start[b] == self.start[b + 1] {
+                            continue;
+                        }
+                        let dm = [
+                            mean[a][0] - mean[b][0],
+                            mean[a][1] - mean[b][1],
+                            mean[a][2] - mean[b][2],
+                        ];
+                        let dmn = (dm[0] * dm[0] + dm[1] * dm[1] + dm[2] * dm[2]).sqrt();
+                        if r1[a] + r1[b] + dmn >= lim {
+                            return false;
+                        }
+                    }
+                }
+            }
+        }
+        true
+    }
+}
+
+/// 13 of the 26 neighbour offsets: one of each ± pair.
+const HALF_NEIGHBOURS: [[i64; 3]; 13] = [
+    [1, 0, 0],
+    [0, 1, 0],
+    [0, 0, 1],
+    [1, 1, 0],
+    [1, -1, 0],
+    [1, 0, 1],
+    [1, 0, -1],
+    [0, 1, 1],
+    [0, 1, -1],
+    [1, 1, 1],
+    [1, 1, -1],
+    [1, -1, 1],
+    [1, -1, -1],
+];
 /// Fixed number of pair ranges of [`System::evaluate`] (independent of the thread count).
 const PARTS: usize = 4;
 
-/// One pair range of [`System::evaluate`]: its index, force and block buffers, and slots.
+/// One pair range of [`System::evaluate`]: its index, force and block buffers, near list.
 type PartJob<'a> = (
     usize,
-    (
-        ((&'a mut [[f64; 3]], &'a mut [[f64; 6]]), &'a mut [Slot]),
-        &'a mut Vec<Near>,
-    ),
+    ((&'a mut [[f64; 3]], &'a mut [[f64; 6]]), &'a mut Vec<Near>),
 );
+
+/// Bubbles per chunk of the parallel O(N) passes of [`System::evaluate`] (fixed: per-bubble
+/// results do not depend on the chunking; reductions are max, order-independent).
+const BUBBLE_CHUNK: usize = 8192;
+/// Below this many bubbles the O(N) passes run sequentially (rayon's overhead).
+const PAR_MIN_BUBBLES: usize = 16_384;
 
 /// Partial sums of one range of pair slots.
 #[derive(Debug, Clone, Copy, Default)]
@@ -142,11 +305,11 @@ impl System {
             solver,
             potential: Potential::Chan,
             pairs: Vec::new(),
-            slots: Vec::new(),
             part_grad: Vec::new(),
             part_blocks: Vec::new(),
             near: vec![Vec::new(); PARTS],
             ref_pos: Vec::new(),
+            coarse: None,
             rebuilds: 0,
             evaluations: 0,
             want_blocks: false,
@@ -209,47 +372,104 @@ impl System {
             wrapped.push(w);
             img.push(n);
         }
-        let raw = periodic_pairs(&wrapped, &self.radii, [l; 3], self.skin);
-        self.pairs.clear();
-        self.pairs.extend(raw.iter().map(|p| {
+        let parts = periodic_pairs_parts(&wrapped, &self.radii, [l; 3], self.skin);
+        let radii = &self.radii;
+        let to_pair = |p: &PairImage| {
             let (i, j) = (p.i as usize, p.j as usize);
-            // wrapped = pos − n·L  ⇒ shift for unwrapped centres is s + n_i − n_j.
-            let s = [
-                p.shift[0] + img[i][0] - img[j][0],
-                p.shift[1] + img[i][1] - img[j][1],
-                p.shift[2] + img[i][2] - img[j][2],
-            ];
-            let rsum = self.radii[i] + self.radii[j];
+            // wrapped = pos − n·L  ⇒ shift for unwrapped centres is s + n_i − n_j. The
+            // centres are wrapped between minimisations and a bubble moves at most
+            // `max_step` per step, so the shift stays far inside i16.
+            let s = |k: usize| {
+                let v = p.shift[k] + img[i][k] - img[j][k];
+                i16::try_from(v).expect("periodic image shift beyond ±32767 box lengths")
+            };
             Pair {
                 i: p.i,
                 j: p.j,
-                off: [s[0] as f64 * l, s[1] as f64 * l, s[2] as f64 * l],
-                rsum,
-                rbar: 0.5 * rsum,
+                rsum: radii[i] + radii[j],
+                shift: [s(0), s(1), s(2)],
             }
-        }));
-        self.slots.resize(self.pairs.len(), Slot::default());
+        };
+        // Convert the parts in parallel into one reused buffer (no fresh 24-byte-per-pair
+        // allocation, i.e. no page faults, per rebuild): each part writes its own slice.
+        let total: usize = parts.iter().map(Vec::len).sum();
+        // Every record is overwritten below: only the growth is initialised.
+        self.pairs.truncate(total);
+        self.pairs.resize(
+            total,
+            Pair {
+                i: 0,
+                j: 0,
+                rsum: 0.0,
+                shift: [0; 3],
+            },
+        );
+        let mut slices: Vec<(&[PairImage], &mut [Pair])> = Vec::with_capacity(parts.len());
+        let mut rest: &mut [Pair] = &mut self.pairs;
+        for p in &parts {
+            let (a, b) = rest.split_at_mut(p.len());
+            slices.push((p, a));
+            rest = b;
+        }
+        let convert = |(src, dst): (&[PairImage], &mut [Pair])| {
+            for (d, p) in dst.iter_mut().zip(src) {
+                *d = to_pair(p);
+            }
+        };
+        if total >= PAR_MIN_PAIRS {
+            slices.into_par_iter().for_each(convert);
+        } else {
+            slices.into_iter().for_each(convert);
+        }
         self.ref_pos.clone_from(&self.pos);
+        self.coarse = Coarse::new(&wrapped, &self.radii, l);
         self.rebuilds += 1;
     }
 
     fn maybe_rebuild(&mut self) {
         // Exact Verlet criterion: no pair can have come closer than the skin while the two
         // largest displacements sum to less than the skin.
-        let (mut a, mut b) = (0.0f64, 0.0f64);
-        for (p, q) in self.pos.iter().zip(&self.ref_pos) {
-            let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
-            let m = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            if m > b {
-                if m > a {
-                    b = a;
-                    a = m;
-                } else {
-                    b = m;
+        // The two largest of a multiset do not depend on the order of the scan: chunks in
+        // parallel, merged in chunk order.
+        fn top2(pos: &[[f64; 3]], refp: &[[f64; 3]]) -> (f64, f64) {
+            let (mut a, mut b) = (0.0f64, 0.0f64);
+            for (p, q) in pos.iter().zip(refp) {
+                let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+                let m = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                if m > b {
+                    if m > a {
+                        b = a;
+                        a = m;
+                    } else {
+                        b = m;
+                    }
                 }
             }
+            (a, b)
         }
-        if a.sqrt() + b.sqrt() >= self.skin {
+        let (a, b) = if self.pos.len() >= PAR_MIN_BUBBLES {
+            let parts: Vec<(f64, f64)> = self
+                .pos
+                .par_chunks(BUBBLE_CHUNK)
+                .zip(self.ref_pos.par_chunks(BUBBLE_CHUNK))
+                .map(|(p, q)| top2(p, q))
+                .collect();
+            parts.iter().fold((0.0f64, 0.0f64), |(a, b), &(x, y)| {
+                // Merge two top-two pairs (a ≥ b, x ≥ y).
+                if x > a {
+                    (x, a.max(y))
+                } else {
+                    (a, b.max(x))
+                }
+            })
+        } else {
+            top2(&self.pos, &self.ref_pos)
+        };
+        if a.sqrt() + b.sqrt() >= self.skin
+            && !self.coarse.as_ref().is_some_and(|c| {
+                a.sqrt() < COARSE_U_MAX && c.still_valid(&self.pos, &self.ref_pos, self.skin)
+            })
+        {
             self.rebuild();
         }
     }
@@ -263,18 +483,15 @@ impl System {
         let harmonic = self.potential == Potential::Harmonic;
         // Pass 1 of a range: the geometry of every pair; the slots of pairs that do not
         // overlap are cleared, the overlapping ones are listed in `near` (in pair order).
-        let geometry = |ps: &[Pair], ss: &mut [Slot], near: &mut Vec<Near>| {
+        let edge = self.edge;
+        let geometry = |ps: &[Pair], near: &mut Vec<Near>| {
             near.clear();
-            for (idx, (p, s)) in ps.iter().zip(ss.iter_mut()).enumerate() {
+            for (idx, p) in ps.iter().enumerate() {
                 let a = pos[p.i as usize];
                 let b = pos[p.j as usize];
-                let d = [
-                    b[0] + p.off[0] - a[0],
-                    b[1] + p.off[1] - a[1],
-                    b[2] + p.off[2] - a[2],
-                ];
+                let off = p.shift.map(|s| s as f64 * edge);
+                let d = [b[0] + off[0] - a[0], b[1] + off[1] - a[1], b[2] + off[2] - a[2]];
                 let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                *s = Slot::default();
                 if d2 >= p.rsum * p.rsum {
                     continue;
                 }
@@ -288,8 +505,10 @@ impl System {
                     d,
                     dist,
                     delta,
-                    t: delta / (4.0 * p.rbar),
+                    t: delta / (2.0 * p.rsum),
                     l: f64::INFINITY,
+                    f: 0.0,
+                    k: 0.0,
                 });
             }
         };
@@ -324,7 +543,8 @@ impl System {
                     k: 1.0,
                 };
             }
-            let (f, u) = pair_scaled_with_t(q.delta, p.rbar, q.t, q.l);
+            let rbar = 0.5 * p.rsum;
+            let (f, u) = pair_scaled_with_t(q.delta, rbar, q.t, q.l);
             let lf = q.l;
             let k = if lf.is_infinite() {
                 EXTENSION_SLOPE // beyond the law's end
@@ -338,7 +558,7 @@ impl System {
                 fv: [q.d[0] * inv, q.d[1] * inv, q.d[2] * inv],
                 f,
                 u,
-                ratio: f / p.rbar,
+                ratio: f / rbar,
                 k,
             }
         };
@@ -358,19 +578,20 @@ impl System {
         if self.part_blocks.len() != PARTS * n {
             self.part_blocks = vec![[0.0; 6]; PARTS * n];
         }
-        let run = |(k, (((gs, bs), ss), near)): PartJob| -> Partial {
+        let run = |(k, ((gs, bs), near)): PartJob| -> Partial {
             let mut acc = Partial::default();
             gs.iter_mut().for_each(|g| *g = [0.0; 3]);
             if want_blocks {
                 bs.iter_mut().for_each(|b| *b = [0.0; 6]);
             }
             let ps = &self.pairs[bounds[k]..bounds[k + 1]];
-            geometry(ps, ss, near);
+            geometry(ps, near);
             log_factors(near);
-            for q in near.iter() {
+            for q in near.iter_mut() {
                 let p = &ps[q.pair as usize];
                 let s = slot_of(p, q);
-                ss[q.pair as usize] = s;
+                q.f = s.f;
+                q.k = s.k;
                 if s.f == 0.0 && s.u == 0.0 {
                     continue;
                 }
@@ -407,18 +628,10 @@ impl System {
             }
             acc
         };
-        let mut slot_parts: Vec<&mut [Slot]> = Vec::with_capacity(PARTS);
-        let mut rest: &mut [Slot] = &mut self.slots;
-        for k in 0..PARTS {
-            let (a, b) = rest.split_at_mut(bounds[k + 1] - bounds[k]);
-            slot_parts.push(a);
-            rest = b;
-        }
         let jobs = self
             .part_grad
             .chunks_mut(n.max(1))
             .zip(self.part_blocks.chunks_mut(n.max(1)))
-            .zip(slot_parts)
             .zip(self.near.iter_mut())
             .enumerate();
         let partials: Vec<Partial> = if m >= PAR_MIN_PAIRS {
@@ -436,42 +649,42 @@ impl System {
         }
         let (e, fsum, contacts, max_ratio, ksum) =
             (tot.energy, tot.fsum, tot.contacts, tot.max_ratio, tot.ksum);
-        for (b, g) in grad.iter_mut().enumerate() {
-            let mut a = self.part_grad[b];
-            for k in 1..PARTS {
-                let q = self.part_grad[k * n + b];
-                a = [a[0] + q[0], a[1] + q[1], a[2] + q[2]];
-            }
-            *g = a;
+        // Sum the range buffers per bubble (in range order), the largest net force, and the
+        // inverse blocks (B + μI)⁻¹, μ = 5 % of the mean contact stiffness, in one pass over
+        // fixed chunks of bubbles (per-bubble results and a max: independent of the chunking).
+        let mu = if contacts > 0 {
+            0.05 * ksum / contacts as f64
+        } else {
+            1.0
         }
+        .max(1e-6);
         if want_blocks {
             self.blocks.resize(n, [0.0; 6]);
-            for (b, out) in self.blocks.iter_mut().enumerate() {
-                let mut a = self.part_blocks[b];
+        }
+        let part_grad = &self.part_grad;
+        let part_blocks = &self.part_blocks;
+        let finish = |c0: usize, gc: &mut [[f64; 3]], bc: &mut [[f64; 6]]| -> f64 {
+            let mut mx = 0.0f64;
+            for (o, g) in gc.iter_mut().enumerate() {
+                let b = c0 + o;
+                let mut a = part_grad[b];
                 for k in 1..PARTS {
-                    let q = &self.part_blocks[k * n + b];
+                    let q = part_grad[k * n + b];
+                    a = [a[0] + q[0], a[1] + q[1], a[2] + q[2]];
+                }
+                *g = a;
+                mx = mx.max(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+            }
+            for (o, out) in bc.iter_mut().enumerate() {
+                let b = c0 + o;
+                let mut a = part_blocks[b];
+                for k in 1..PARTS {
+                    let q = &part_blocks[k * n + b];
                     for (x, y) in a.iter_mut().zip(q) {
                         *x += y;
                     }
                 }
-                *out = a;
-            }
-        }
-        let max_net = grad
-            .iter()
-            .map(|g| g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
-            .fold(0.0, f64::max)
-            .sqrt();
-        if want_blocks {
-            // Invert (B + μI) per bubble, μ = 5 % of the mean contact stiffness.
-            let mu = if contacts > 0 {
-                0.05 * ksum / contacts as f64
-            } else {
-                1.0
-            }
-            .max(1e-6);
-            for b in self.blocks.iter_mut() {
-                let (a11, a12, a13, a22, a23, a33) = (b[0] + mu, b[1], b[2], b[3] + mu, b[4], b[5] + mu);
+                let (a11, a12, a13, a22, a23, a33) = (a[0] + mu, a[1], a[2], a[3] + mu, a[4], a[5] + mu);
                 let c11 = a22 * a33 - a23 * a23;
                 let c12 = a13 * a23 - a12 * a33;
                 let c13 = a12 * a23 - a13 * a22;
@@ -480,9 +693,29 @@ impl System {
                 let c33 = a11 * a22 - a12 * a12;
                 let det = a11 * c11 + a12 * c12 + a13 * c13;
                 let id = 1.0 / det;
-                *b = [c11 * id, c12 * id, c13 * id, c22 * id, c23 * id, c33 * id];
+                *out = [c11 * id, c12 * id, c13 * id, c22 * id, c23 * id, c33 * id];
             }
-        }
+            mx
+        };
+        let blocks: &mut [[f64; 6]] = if want_blocks { &mut self.blocks } else { &mut [] };
+        let max2 = if n >= PAR_MIN_BUBBLES {
+            let maxes: Vec<f64> = if want_blocks {
+                grad.par_chunks_mut(BUBBLE_CHUNK)
+                    .zip(blocks.par_chunks_mut(BUBBLE_CHUNK))
+                    .enumerate()
+                    .map(|(c, (gc, bc))| finish(c * BUBBLE_CHUNK, gc, bc))
+                    .collect()
+            } else {
+                grad.par_chunks_mut(BUBBLE_CHUNK)
+                    .enumerate()
+                    .map(|(c, gc)| finish(c * BUBBLE_CHUNK, gc, &mut []))
+                    .collect()
+            };
+            maxes.into_iter().fold(0.0, f64::max)
+        } else {
+            finish(0, grad, blocks)
+        };
+        let max_net = max2.sqrt();
         Eval {
             energy: e,
             max_net_force: max_net,
