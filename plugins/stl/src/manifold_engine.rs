@@ -238,14 +238,18 @@ fn region_rust(m: &Manifold, scene: &Scene, what: &str) -> Result<RegionNodes, S
         )));
     }
     let g = m.get_mesh_gl64(-1);
-    let np = (g.num_prop as usize).max(3);
-    let nodes: Vec<P> = g
-        .vert_properties
-        .chunks_exact(np)
-        .map(|v| [v[0], v[1], v[2]])
-        .collect();
+    let nodes = mesh_nodes(&g);
     let tris = g.tri_verts.chunks_exact(3).map(|t| [t[0], t[1], t[2]]);
     region(nodes, tris, scene, snap_f64(scene), what)
+}
+
+/// The vertex positions (metres) of a `manifold-rust` f64 mesh (the first three properties).
+fn mesh_nodes(g: &manifold_rust::types::MeshGL64) -> Vec<P> {
+    let np = (g.num_prop as usize).max(3);
+    g.vert_properties
+        .chunks_exact(np)
+        .map(|v| [v[0], v[1], v[2]])
+        .collect()
 }
 
 /// Box-plane snapping distance of an engine with f64 output: `1e-9 × edge` per axis.
@@ -317,12 +321,7 @@ pub fn mesh_pair_manifold(scene: &Scene, segments: u32) -> Result<ManifoldPair, 
 pub fn unclipped_union(scene: &Scene, segments: u32) -> Result<(RegionNodes, usize), StlError> {
     let (union, instances, _, _, _) = polyhedral_union(scene, segments)?;
     let g = union.get_mesh_gl64(-1);
-    let np = (g.num_prop as usize).max(3);
-    let nodes: Vec<P> = g
-        .vert_properties
-        .chunks_exact(np)
-        .map(|v| [v[0], v[1], v[2]])
-        .collect();
+    let nodes = mesh_nodes(&g);
     if nodes.len() > u32::MAX as usize {
         return Err(StlError::TooLarge(nodes.len()));
     }
