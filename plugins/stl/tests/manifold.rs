@@ -139,24 +139,8 @@ fn engines_agree_on_fluid_volume() {
     let sc = small_scene();
     let (_, _, oe) = export(&sc, &ExportOptions::default(), dir.path(), "ex");
     let (_, _, om) = export(&sc, &opts(&[("stl-engine", "manifold")]), dir.path(), "mf");
-    let vol = |o: &[CheckOutcome]| {
-        o.iter()
-            .find(|x| {
-                x.name == "stl-volume"
-                    && x.file.to_string_lossy().ends_with("_fluid.stl")
-                    && x.figures.contains_key("bound_m3")
-            })
-            .map(|x| {
-                (
-                    x.figures["mesh_volume_m3"],
-                    x.figures["bound_m3"],
-                    x.figures["exact_volume_m3"],
-                )
-            })
-            .unwrap()
-    };
-    let (ve, be, x) = vol(&oe);
-    let (vm, bm, _) = vol(&om);
+    let (ve, be, x) = fluid_volume(&oe);
+    let (vm, bm, _) = fluid_volume(&om);
     println!("exact engine {ve:e} (bound {be:e}), manifold {vm:e} (bound {bm:e}), exact {x:e}");
     assert!((ve - vm).abs() <= bm + be, "engines disagree: {ve:e} vs {vm:e}");
 }

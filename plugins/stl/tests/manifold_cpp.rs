@@ -22,25 +22,7 @@ fn opts(extra: &[(&str, &str)]) -> ExportOptions {
 #[cfg(feature = "manifold-ffi")]
 mod with_cpp {
     use super::*;
-    use foamexport_api::{CheckOutcome, Scene};
-
-    /// The fluid file's volume outcome: (mesh volume, bound, exact volume), m³.
-    fn fluid_volume(o: &[CheckOutcome]) -> (f64, f64, f64) {
-        o.iter()
-            .find(|x| {
-                x.name == "stl-volume"
-                    && x.file.to_string_lossy().ends_with("_fluid.stl")
-                    && x.figures.contains_key("bound_m3")
-            })
-            .map(|x| {
-                (
-                    x.figures["mesh_volume_m3"],
-                    x.figures["bound_m3"],
-                    x.figures["exact_volume_m3"],
-                )
-            })
-            .expect("fluid stl-volume outcome")
-    }
+    use foamexport_api::Scene;
 
     /// Export `sc` with both manifold engines; every check passes for both, the C++ pair is a
     /// closed 2-manifold pair summing to the box, and the fluid volumes agree within the sum

@@ -79,3 +79,21 @@ pub fn show(outcomes: &[CheckOutcome]) {
         );
     }
 }
+
+/// The fluid file's `stl-volume` outcome of an export: (mesh volume, bound, exact volume), m³.
+pub fn fluid_volume(o: &[CheckOutcome]) -> (f64, f64, f64) {
+    o.iter()
+        .find(|x| {
+            x.name == "stl-volume"
+                && x.file.to_string_lossy().ends_with("_fluid.stl")
+                && x.figures.contains_key("bound_m3")
+        })
+        .map(|x| {
+            (
+                x.figures["mesh_volume_m3"],
+                x.figures["bound_m3"],
+                x.figures["exact_volume_m3"],
+            )
+        })
+        .expect("fluid stl-volume outcome")
+}
