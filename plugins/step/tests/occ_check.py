@@ -26,6 +26,9 @@ from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS
 
 
+VOLUME_EPS = 1e-9
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("file")
@@ -88,7 +91,10 @@ def main():
         if not BRepCheck_Analyzer(so).IsValid():
             n_invalid += 1
         p = GProp_GProps()
-        BRepGProp.VolumeProperties_s(so, p)
+        # Adaptive integration to relative error VOLUME_EPS (the default, non-adaptive Gauss
+        # rule left 2.8e-6 of SVPGen's solid body; with eps 1e-7 … 1e-12 it is 7.3e-7,
+        # converged: what is left is OCC's own pcurve approximation).
+        BRepGProp.VolumeProperties_s(so, p, VOLUME_EPS, True)
         v = p.Mass() * mm3
         name = name_of(so)
         key = ("fluid" if name.startswith("fluid") else "solid" if name.startswith("solid")
@@ -115,9 +121,10 @@ def main():
     if other:
         problems.append(f"surface types other than Plane/Sphere: {other}")
     # Errors are normalised by the box volume (fluid + solid), not by each body: OCC's
-    # volume of trimmed spherical faces integrates over approximated pcurves and is good to
-    # ~1e-6 of the cell, whatever the integration eps (measured: 3e-6 of a small solid
-    # body, 4e-7 of the box, on the SVPGen fixture). Per-body errors are printed too.
+    # volume of trimmed spherical faces integrates over its own approximated pcurves. With
+    # the adaptive integration (VOLUME_EPS) the SVPGen fixture's bodies are within 1.7e-7 /
+    # 7.3e-7 of their own volumes (2.8e-6 with the default rule), but random 30-sphere scenes
+    # still show 1.3e-6 of a body (3e-7 of the box): the per-body errors are printed too.
     errs = {}
     errs_body = {}
     box = None
