@@ -189,21 +189,33 @@ impl FaceCdt {
     /// boundary) before refinement; `lift` gives their 3D positions. A point that coincides
     /// with an existing vertex is skipped.
     pub fn seed(&mut self, pts: &[[f64; 2]], lift: impl Fn([f64; 2]) -> [f64; 3]) -> Result<(), String> {
+        self.insert_points(pts, &lift, "seed point")
+    }
+
+    /// Insert `pts` (chart positions; `what` names them in errors), lifting the new ones to
+    /// 3D; a point on an existing vertex is skipped, one that would split a constraint edge
+    /// is an error.
+    fn insert_points(
+        &mut self,
+        pts: &[[f64; 2]],
+        lift: &impl Fn([f64; 2]) -> [f64; 3],
+        what: &str,
+    ) -> Result<(), String> {
         let nc = self.cdt.num_constraints();
         for &q in pts {
             let before = self.cdt.num_vertices();
             let h = self
                 .cdt
                 .insert(Point2::new(q[0], q[1]))
-                .map_err(|e| format!("seed point {q:?} rejected: {e:?}"))?;
+                .map_err(|e| format!("{what} {q:?} rejected: {e:?}"))?;
             if self.cdt.num_vertices() == before || h.index() != self.pos.len() {
-                continue;
+                continue; // coincides with an existing node: nothing new
             }
             self.pos.push(lift(q));
             self.sides.push(0);
         }
         if self.cdt.num_constraints() != nc {
-            return Err("a seed point split a boundary edge".into());
+            return Err(format!("a {what} split a boundary edge"));
         }
         Ok(())
     }
@@ -239,22 +251,7 @@ impl FaceCdt {
             if self.pos.len() + todo.len() > max_points {
                 return Ok(left);
             }
-            let nc = self.cdt.num_constraints();
-            for q in todo {
-                let before = self.cdt.num_vertices();
-                let h = self
-                    .cdt
-                    .insert(Point2::new(q[0], q[1]))
-                    .map_err(|e| format!("Steiner point {q:?} rejected: {e:?}"))?;
-                if self.cdt.num_vertices() == before || h.index() != self.pos.len() {
-                    continue; // coincides with an existing node: nothing new
-                }
-                self.pos.push(lift(q));
-                self.sides.push(0);
-            }
-            if self.cdt.num_constraints() != nc {
-                return Err("a Steiner point split a boundary edge".into());
-            }
+            self.insert_points(&todo, &lift, "Steiner point")?;
         }
         Ok(left)
     }

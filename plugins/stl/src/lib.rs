@@ -459,13 +459,7 @@ fn check_written(
     lap("self-intersections");
     let b = p.brep.periodic_box;
     let k = s.units.factor();
-    let mut lo = [0.0; 3];
-    let mut hi = [0.0; 3];
-    for a in 0..3 {
-        let (l, h) = (b.origin[a], b.origin[a] + b.edges[a]);
-        lo[a] = if s.binary { (l * k) as f32 as f64 } else { l * k };
-        hi[a] = if s.binary { (h * k) as f32 as f64 } else { h * k };
-    }
+    let (lo, hi) = check::box_in_file(&b, k, s.binary);
     let mut out = vec![
         check::manifold_outcome(fluid.0, &ff),
         check::manifold_outcome(solid.0, &fs),

@@ -35,6 +35,15 @@ use foamexport_api::CheckOutcome;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+/// The box corners as the written files give them: scaled by the unit factor `k`, rounded to
+/// f32 for binary STL (the periodic and side checks compare file coordinates with these).
+pub fn box_in_file(b: &foamexport_api::PeriodicBox, k: f64, binary: bool) -> (P, P) {
+    let f = |x: f64| if binary { (x * k) as f32 as f64 } else { x * k };
+    let lo = [0, 1, 2].map(|a| f(b.origin[a]));
+    let hi = [0, 1, 2].map(|a| f(b.origin[a] + b.edges[a]));
+    (lo, hi)
+}
+
 /// Bounding box of points.
 pub fn bbox(v: &[P]) -> (P, P) {
     let mut lo = [f64::INFINITY; 3];
