@@ -18,6 +18,7 @@
 
 pub mod check;
 pub mod entities;
+mod frames;
 pub mod geom;
 pub mod nesting;
 pub mod parser;
