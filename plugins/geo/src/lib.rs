@@ -3,7 +3,8 @@
 //! A gmsh `.geo` script that meshes the periodic foam REV in one command,
 //! `gmsh PREFIX.geo -3`: physical volumes `fluid` and `solid`, physical surfaces `interface`,
 //! `xmin` … `zmax`, periodic side pairs, and mesh sizes (global `mesh-size`, curvature, and
-//! refinement balls where surfaces nearly touch).
+//! refinement balls where surfaces nearly touch and at the narrow necks of spherical faces,
+//! copied across the periodic sides).
 //!
 //! * **step mode** (default): the script merges `PREFIX.geo.step`, the exact B-rep from
 //!   `foamexport-step` (in mm) as one surface model (every face once, edges shared), and builds
@@ -13,10 +14,12 @@
 //!   by `BooleanFragments` (never fuse-then-cut); fragments are classified fluid/solid by
 //!   bounding box. gmsh owns the geometry; slow for large N.
 //!
-//! **Current status.** Step mode meshes the golden small scene in 3D, periodic and conformal,
-//! with volumes within 0.5 %; on the SVPGen fixture and the N = 100 REV gmsh's 2D stage breaks
-//! the periodic copy of some curves and the 3D mesh stops; occ mode does not mesh periodically
-//! yet. See `docs/geo.md`.
+//! **Current status.** Step mode meshes the golden small scene (volumes within 0.5 %) and the
+//! SVPGen fixture (fluid −0.66 %, solid +2.65 % at the default size: the inscribed interface's
+//! sag) in 3D, periodic and conformal; on the N = 100 REV gmsh folds the surface mesh of one
+//! face whose boundary passes 1.9° from its parametric pole and the 3D mesh stops; occ mode
+//! builds and classifies the fragments right but does not mesh periodically yet. See
+//! `docs/geo.md`.
 //!
 //! **Units.** Scene in metres; the model inside gmsh is in mm; the mesh gmsh writes is in
 //! metres (`Mesh.ScalingFactor`), or mm with `units=mm`.

@@ -145,6 +145,12 @@ fn step_geometry(g: &mut String, src: &StepSource) {
 fn occ_geometry(g: &mut String, scene: &Scene) {
     let s = MODEL_SCALE;
     let ims = images(scene);
+    g.push_str(
+        "// Bounding boxes from a triangulation: OpenCASCADE's own are loose (a piece of a sphere\n\
+         // or a side face bounded by arcs gets its whole circle's or sphere's), and both the\n\
+         // fragments' classification and the side pairs below go by bounding boxes.\n\
+         Geometry.OCCBoundsUseStl = 1;\n",
+    );
     g.push_str("// The box and every sphere image that meets it, fragmented (never fuse-then-cut).\n");
     g.push_str("Box(1) = {x0, y0, z0, x1 - x0, y1 - y0, z1 - z0};\n");
     let mut cx = Vec::new();
@@ -183,13 +189,13 @@ fn occ_geometry(g: &mut String, scene: &Scene) {
     g.push_str(
         "// A fragment is fluid when it lies in a sphere: its bounding box inside the sphere's\n\
          // and its bounding-box centre inside the ball.\n\
-         // Fragments outside the box (bounding-box centre outside) are deleted.\n\
+         // Fragments outside the box (bounding box not inside it) are deleted.\n\
          fluid() = {};\nsolid() = {};\noutside() = {};\nall() = Volume{:};\n\
          For i In {0:#all()-1}\n\
          \x20 bb() = BoundingBox Volume{all(i)};\n\
          \x20 mx = (bb(0) + bb(3)) / 2; my = (bb(1) + bb(4)) / 2; mz = (bb(2) + bb(5)) / 2;\n\
          \x20 isf = 0;\n\
-         \x20 If (mx < x0 || mx > x1 || my < y0 || my > y1 || mz < z0 || mz > z1)\n    isf = -1;\n  EndIf\n\
+         \x20 If (bb(0) < x0 - e || bb(3) > x1 + e || bb(1) < y0 - e || bb(4) > y1 + e || bb(2) < z0 - e || bb(5) > z1 + e)\n    isf = -1;\n  EndIf\n\
          \x20 For k In {0:#cr()-1}\n\
          \x20   If (isf == 0 && bb(0) > cx(k) - cr(k) - e && bb(3) < cx(k) + cr(k) + e && bb(1) > cy(k) - cr(k) - e && bb(4) < cy(k) + cr(k) + e && bb(2) > cz(k) - cr(k) - e && bb(5) < cz(k) + cr(k) + e && (mx - cx(k))^2 + (my - cy(k))^2 + (mz - cz(k))^2 < cr(k)^2)\n\
          \x20     isf = 1;\n\
@@ -283,12 +289,16 @@ fn sizes(g: &mut String, scene: &Scene, o: &GeoOptions) {
         "// Sizes: at most {} m, 16 elements per 2π of curvature, finer where surfaces nearly touch.",
         num(h)
     );
+    let bs = balls(scene, h);
+    // The floor keeps curvature sizes sane; it must not cut a neck's size.
+    let smallest_ball = bs.iter().map(|b| b.size).fold(f64::INFINITY, f64::min);
+    let floor = if smallest_ball < h * crate::refine::MIN_SIZE_FRACTION {
+        smallest_ball * s
+    } else {
+        h * s * crate::refine::MIN_SIZE_FRACTION
+    };
     let _ = writeln!(g, "Mesh.MeshSizeMax = {};", num(h * s));
-    let _ = writeln!(
-        g,
-        "Mesh.MeshSizeMin = {};",
-        num(h * s * crate::refine::MIN_SIZE_FRACTION)
-    );
+    let _ = writeln!(g, "Mesh.MeshSizeMin = {};", num(floor));
     g.push_str("Mesh.MeshSizeFromCurvature = 16;\n");
     let _ = writeln!(
         g,
@@ -298,7 +308,6 @@ fn sizes(g: &mut String, scene: &Scene, o: &GeoOptions) {
             MeshUnit::Millimetre => "1",
         }
     );
-    let bs = balls(scene, h);
     if !bs.is_empty() {
         for (k, b) in bs.iter().enumerate() {
             let _ = writeln!(
@@ -308,8 +317,8 @@ fn sizes(g: &mut String, scene: &Scene, o: &GeoOptions) {
                 num(b.centre[0] * s),
                 num(b.centre[1] * s),
                 num(b.centre[2] * s),
-                num(0.5 * b.radius * s),
-                num(0.5 * b.radius * s),
+                num(b.core * s),
+                num(b.thickness * s),
                 num(b.size * s),
                 num(h * s)
             );

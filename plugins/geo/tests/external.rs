@@ -105,10 +105,10 @@ fn gmsh_builds_the_geometry_and_groups() {
 }
 
 /// gmsh meshes the script of `rel` in 3D: every volume gets tetrahedra, the meshed fluid and
-/// solid volumes are the exact ones within 1 %, and the nodes of every periodic side pair match
-/// after translation (in step mode the fluid and solid share their interface faces, so the mesh
-/// is conformal by construction).
-fn meshes_periodically(rel: &str, mode: &str, mesh_size: Option<f64>) {
+/// solid volumes are the exact ones within `rel_tol`, and the nodes of every periodic side pair
+/// match after translation (in step mode the fluid and solid share their interface faces, so the
+/// mesh is conformal by construction).
+fn meshes_periodically(rel: &str, mode: &str, mesh_size: Option<f64>, rel_tol: f64) {
     if !have_gmsh() {
         return;
     }
@@ -123,6 +123,8 @@ fn meshes_periodically(rel: &str, mode: &str, mesh_size: Option<f64>) {
             format!("{:e}", m.union_volume),
             "--solid".into(),
             format!("{:e}", m.box_volume - m.union_volume),
+            "--rel-tol".into(),
+            format!("{rel_tol:e}"),
         ],
     );
     assert_eq!(v["ok"], true, "{rel} {mode}: {v}");
@@ -131,18 +133,72 @@ fn meshes_periodically(rel: &str, mode: &str, mesh_size: Option<f64>) {
 /// The golden small scene (a sphere 1e-7 m from a side, one at a corner, a closed pore).
 #[test]
 fn gmsh_meshes_the_small_scene_periodically_with_exact_volumes() {
-    meshes_periodically("text/small.txt", "step", Some(2e-5));
+    meshes_periodically("text/small.txt", "step", Some(2e-5), 0.01);
 }
 
-/// KNOWN FAILURE (ignored; issue 7): on the SVPGen fixture and the N = 100 REV gmsh's 2D stage
-/// changes the 1D meshes of some periodic curves after copying them ("Periodic meshing of
-/// surface 104 with surface 82: curve 623 has 7 vertices, whereas correspondant 532 has 5";
-/// both had 7 after the 1D stage), and in occ mode gmsh's own fragments give side pairs it
-/// cannot mesh periodically. See docs/geo.md. Run with `--ignored`.
+/// The SVPGen fixture at the default mesh size: a window 0.66 µm from a box side on a sphere
+/// centred at a box corner (a neck of its face, refined on both sides, see `refine.rs`), a
+/// pair 1.5e-4 R̄ apart. The volumes are within 3 %, not 1 %: the straight tetrahedra inscribe
+/// the spheres, and at the default size the sag of the interface triangles takes 2.7 % from the
+/// solid (0.66 % from the fluid; see docs/geo.md).
+#[test]
+fn gmsh_meshes_the_svpgen_fixture_periodically() {
+    meshes_periodically("svpgen/0_sphin.txt", "step", None, 0.03);
+}
+
+/// KNOWN FAILURE (ignored; issue 7): the acceptance's 1 % on both volumes at the default size
+/// (the SVPGen solid is 2.7 % off, see above); on the N = 100 REV gmsh's surface mesh folds 10
+/// triangles of one spherical face where a neck lies 1.9° from its sphere's parametric pole
+/// (3D: "Invalid boundary mesh (overlapping facets)"); in occ mode the fragments' bounding
+/// boxes misclass fluid fragments. See docs/geo.md. Run with `--ignored`.
 #[test]
 #[ignore]
 fn gmsh_meshes_real_revs_periodically_with_exact_volumes() {
-    meshes_periodically("svpgen/0_sphin.txt", "step", None);
-    meshes_periodically("step/rev100.txt", "step", None);
-    meshes_periodically("step/rev100.txt", "occ", None);
+    meshes_periodically("svpgen/0_sphin.txt", "step", None, 0.01);
+    meshes_periodically("step/rev100.txt", "step", None, 0.01);
+    meshes_periodically("step/rev100.txt", "occ", None, 0.01);
+}
+
+/// Benchmark output, not a timed test (ignored; run in release with `--ignored --nocapture`):
+/// gmsh's geometry and meshing times and the tetrahedra of both modes for the paper-default
+/// N = 100 REV and the SVPGen fixture at the default mesh size, with the meshed volumes'
+/// errors. Prints one line per run; fails only if gmsh fails to mesh.
+#[test]
+#[ignore]
+fn gmsh_meshing_figures() {
+    if !have_gmsh() {
+        return;
+    }
+    for rel in ["step/rev100.txt", "svpgen/0_sphin.txt"] {
+        let scene = read(&fixture(rel));
+        let m = foamexport_measure::measure(&scene).unwrap();
+        for mode in ["step", "occ"] {
+            let d = tempfile::tempdir().unwrap();
+            let geo = export(&scene, mode, d.path());
+            let v = check(
+                &geo,
+                &[
+                    "--fluid".into(),
+                    format!("{:e}", m.union_volume),
+                    "--solid".into(),
+                    format!("{:e}", m.box_volume - m.union_volume),
+                    "--rel-tol".into(),
+                    "1".into(),
+                ],
+            );
+            println!(
+                "{rel} {mode}: N = {}, geometry {} s, mesh {} s, tetrahedra fluid {} solid {}, \
+                 volume errors fluid {} solid {}, periodic mismatch {} m, ok {}",
+                scene.spheres.len(),
+                v["geometry_s"],
+                v["mesh_s"],
+                v["fluid_tets"],
+                v["solid_tets"],
+                v["fluid_rel_error"],
+                v["solid_rel_error"],
+                v["periodic_max_mismatch"],
+                v["ok"]
+            );
+        }
+    }
 }
