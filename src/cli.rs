@@ -247,6 +247,10 @@ pub struct RunArgs {
     /// .geo: also mesh the script with gmsh (on PATH) and compare meshed and exact volumes.
     #[arg(long)]
     pub check_mesh: bool,
+    /// .geo: element order, `1` (straight 4-node tetrahedra, default; OpenFOAM's gmshToFoam
+    /// reads these) or `2` (curved 10-node tetrahedra with mid-edge nodes on the spheres).
+    #[arg(long)]
+    pub mesh_order: Option<String>,
     /// Also write PREFIX_stats.svg: four histograms of the sample — bubble diameter (µm; with
     /// the requested normal/lognormal law drawn over it as N·Δd·pdf when generated from one),
     /// contact overlap δ/R̄ (dimensionless, R̄ the pair's mean radius), coordination number
@@ -280,6 +284,7 @@ impl RunArgs {
             ("step-mode", &self.step_mode),
             ("step-body", &self.step_body),
             ("geo-mode", &self.geo_mode),
+            ("mesh-order", &self.mesh_order),
             ("cfd-direction", &self.cfd_direction),
         ];
         for (k, v) in named {

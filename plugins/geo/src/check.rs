@@ -292,25 +292,31 @@ pub fn msh22_volumes(text: &str) -> Result<(f64, f64, usize), String> {
                         .split_whitespace()
                         .map(|x| x.parse::<usize>().map_err(|e| e.to_string()))
                         .collect::<Result<_, _>>()?;
-                    if v.len() < 3 || v[1] != 4 {
-                        continue;
+                    // Type 4: 4-node tetrahedron; type 11: 10-node (second order).
+                    let want = match v.get(1) {
+                        Some(4) => 4,
+                        Some(11) => 10,
+                        _ => continue,
+                    };
+                    if v.len() < 4 {
+                        return Err("bad element line".into());
                     }
                     let ntags = v[2];
                     let phys = v[3];
-                    let ids = &v[3 + ntags..];
-                    if ids.len() != 4 {
+                    let ids = v.get(3 + ntags..).ok_or("bad element line")?;
+                    if ids.len() != want {
                         return Err("bad tetrahedron".into());
                     }
                     let p: Vec<[f64; 3]> = ids
                         .iter()
                         .map(|i| index.get(i).map(|&k| nodes[k]).ok_or("unknown node"))
                         .collect::<Result<_, _>>()?;
-                    let d = |a: [f64; 3], b: [f64; 3]| [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-                    let (a, b, c) = (d(p[0], p[1]), d(p[0], p[2]), d(p[0], p[3]));
-                    let vol = (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
-                        + a[2] * (b[0] * c[1] - b[1] * c[0]))
-                        .abs()
-                        / 6.0;
+                    let vol = if want == 4 {
+                        let d = |a: [f64; 3], b: [f64; 3]| [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+                        det(d(p[0], p[1]), d(p[0], p[2]), d(p[0], p[3])).abs() / 6.0
+                    } else {
+                        quadratic_tet_volume(&p)
+                    };
                     n += 1;
                     match phys {
                         1 => f += vol,
@@ -323,6 +329,45 @@ pub fn msh22_volumes(text: &str) -> Result<(f64, f64, usize), String> {
         }
     }
     Ok((f, s, n))
+}
+
+fn det(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
+    a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+        + a[2] * (b[0] * c[1] - b[1] * c[0])
+}
+
+/// Volume of a 10-node tetrahedron (gmsh order: corners 0–3, then mid-edge nodes of edges
+/// 0–1, 1–2, 2–0, 3–0, 3–2, 3–1): ∫ det J over the reference element by Keast's degree-3 rule,
+/// exact because det J of a quadratic map is cubic.
+fn quadratic_tet_volume(p: &[[f64; 3]]) -> f64 {
+    const EDGES: [(usize, usize); 6] = [(0, 1), (1, 2), (2, 0), (3, 0), (3, 2), (3, 1)];
+    let rule: [([f64; 4], f64); 5] = [
+        ([0.25; 4], -0.8),
+        ([0.5, 1.0 / 6.0, 1.0 / 6.0, 1.0 / 6.0], 0.45),
+        ([1.0 / 6.0, 0.5, 1.0 / 6.0, 1.0 / 6.0], 0.45),
+        ([1.0 / 6.0, 1.0 / 6.0, 0.5, 1.0 / 6.0], 0.45),
+        ([1.0 / 6.0, 1.0 / 6.0, 1.0 / 6.0, 0.5], 0.45),
+    ];
+    let mut vol = 0.0;
+    for (l, w) in rule {
+        // ∂x/∂L_k of x = Σ L_i(2L_i − 1) x_i + Σ 4 L_i L_j x_ij, then the chain rule for
+        // (ξ, η, ζ) = (L1, L2, L3), L0 = 1 − ξ − η − ζ: ∂/∂ξ_k = ∂/∂L_k − ∂/∂L_0.
+        let mut dl = [[0.0; 3]; 4];
+        for (i, d) in dl.iter_mut().enumerate() {
+            for c in 0..3 {
+                d[c] += (4.0 * l[i] - 1.0) * p[i][c];
+            }
+        }
+        for (m, &(i, j)) in EDGES.iter().enumerate() {
+            for c in 0..3 {
+                dl[i][c] += 4.0 * l[j] * p[4 + m][c];
+                dl[j][c] += 4.0 * l[i] * p[4 + m][c];
+            }
+        }
+        let col = |k: usize| std::array::from_fn(|c| dl[k][c] - dl[0][c]);
+        vol += w * det(col(1), col(2), col(3)) / 6.0;
+    }
+    vol.abs()
 }
 
 /// Mesh `file` with the `gmsh` binary on PATH and compare the tetrahedra volumes (m³, after
@@ -396,6 +441,26 @@ mod tests {
     #[test]
     fn unterminated_statement_is_an_error() {
         assert!(statements("x = 1").is_err());
+    }
+
+    /// A 10-node tetrahedron with straight edges has its corners' volume. Moving one mid-edge
+    /// node by d adds δ(x) = 4 L1 L2 d to the map; ∇δ is rank one, so the volume grows by
+    /// exactly the flux of δ through the faces holding both corners 1 and 2: with d = (t, t, t)
+    /// that is +4·(t√3)·(area √3/2)/12 = t/2 through x + y + z = 1 and −4·t·(1/2)/12 = −t/6
+    /// through z = 0 (∫ L1 L2 dA = area/12), t/3 in all — which a 4-node reading would miss.
+    #[test]
+    fn quadratic_tetrahedron_volume() {
+        let c = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let mid = |i: usize, j: usize| std::array::from_fn(|k| 0.5 * (c[i][k] + c[j][k]));
+        let mut p: Vec<[f64; 3]> = c.to_vec();
+        for (i, j) in [(0, 1), (1, 2), (2, 0), (3, 0), (3, 2), (3, 1)] {
+            p.push(mid(i, j));
+        }
+        assert!((quadratic_tet_volume(&p) - 1.0 / 6.0).abs() < 1e-15);
+        let t = 0.01;
+        p[5] = [0.5 + t, 0.5 + t, t];
+        let v = quadratic_tet_volume(&p);
+        assert!((v - (1.0 / 6.0 + t / 3.0)).abs() < 1e-14, "{v}");
     }
 
     #[test]

@@ -34,6 +34,10 @@ pub struct GeoOptions {
     pub unit: MeshUnit,
     /// `check-mesh` = `true`: also mesh with gmsh (on PATH) and compare the meshed volumes.
     pub check_mesh: bool,
+    /// `mesh-order` = `1` | `2`: straight 4-node tetrahedra (default; what OpenFOAM's
+    /// `gmshToFoam` reads) or curved 10-node ones whose mid-edge nodes lie on the spheres (FEA
+    /// codes; the interface's sag, the whole volume error of order 1, nearly vanishes).
+    pub order: u8,
 }
 
 /// Default largest element size as a fraction of the mean radius.
@@ -68,11 +72,17 @@ impl GeoOptions {
             Some("true") => true,
             Some(v) => return Err(bad("check-mesh", v, "true or false")),
         };
+        let order = match get("mesh-order").as_deref() {
+            None | Some("1") => 1,
+            Some("2") => 2,
+            Some(v) => return Err(bad("mesh-order", v, "1 or 2")),
+        };
         Ok(Self {
             mode,
             mesh_size,
             unit,
             check_mesh,
+            order,
         })
     }
 }

@@ -300,6 +300,11 @@ fn sizes(g: &mut String, scene: &Scene, o: &GeoOptions) {
     let _ = writeln!(g, "Mesh.MeshSizeMax = {};", num(h * s));
     let _ = writeln!(g, "Mesh.MeshSizeMin = {};", num(floor));
     g.push_str("Mesh.MeshSizeFromCurvature = 16;\n");
+    if o.order == 2 {
+        g.push_str(
+            "// Curved 10-node tetrahedra: mid-edge nodes on the exact surfaces.\nMesh.ElementOrder = 2;\n",
+        );
+    }
     let _ = writeln!(
         g,
         "Mesh.ScalingFactor = {};",

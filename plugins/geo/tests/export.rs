@@ -86,6 +86,7 @@ fn bad_options_are_bad_input_and_write_nothing() {
         ("mesh-size", "-1"),
         ("check-mesh", "maybe"),
         ("units", "km"),
+        ("mesh-order", "3"),
     ] {
         let d = tempfile::tempdir().unwrap();
         let mut o = ExportOptions::default();

@@ -41,12 +41,13 @@ fn have_gmsh() -> bool {
 
 /// Export `scene` in `mode` into `dir`; returns the script path.
 fn export(scene: &Scene, mode: &str, dir: &Path) -> PathBuf {
-    export_with(scene, mode, None, dir)
+    export_with(scene, mode, None, 1, dir)
 }
 
-fn export_with(scene: &Scene, mode: &str, mesh_size: Option<f64>, dir: &Path) -> PathBuf {
+fn export_with(scene: &Scene, mode: &str, mesh_size: Option<f64>, order: u8, dir: &Path) -> PathBuf {
     let mut o = ExportOptions::default();
     o.extra.insert("geo-mode".into(), mode.into());
+    o.extra.insert("mesh-order".into(), order.to_string());
     if let Some(h) = mesh_size {
         o.extra.insert("mesh-size".into(), format!("{h:e}"));
     }
@@ -104,18 +105,18 @@ fn gmsh_builds_the_geometry_and_groups() {
     }
 }
 
-/// gmsh meshes the script of `rel` in 3D: every volume gets tetrahedra, the meshed fluid and
-/// solid volumes are the exact ones within `rel_tol`, and the nodes of every periodic side pair
-/// match after translation (in step mode the fluid and solid share their interface faces, so the
-/// mesh is conformal by construction).
-fn meshes_periodically(rel: &str, mode: &str, mesh_size: Option<f64>, rel_tol: f64) {
+/// gmsh meshes the script of `rel` in 3D with elements of `order`: every volume gets
+/// tetrahedra, the meshed fluid and solid volumes are the exact ones within `rel_tol`, and the
+/// nodes of every periodic side pair match after translation (in step mode the fluid and solid
+/// share their interface faces, so the mesh is conformal by construction).
+fn meshes_periodically(rel: &str, mode: &str, mesh_size: Option<f64>, order: u8, rel_tol: f64) {
     if !have_gmsh() {
         return;
     }
     let scene = read(&fixture(rel));
     let m = foamexport_measure::measure(&scene).unwrap();
     let d = tempfile::tempdir().unwrap();
-    let geo = export_with(&scene, mode, mesh_size, d.path());
+    let geo = export_with(&scene, mode, mesh_size, order, d.path());
     let v = check(
         &geo,
         &[
@@ -133,34 +134,34 @@ fn meshes_periodically(rel: &str, mode: &str, mesh_size: Option<f64>, rel_tol: f
 /// The golden small scene (a sphere 1e-7 m from a side, one at a corner, a closed pore).
 #[test]
 fn gmsh_meshes_the_small_scene_periodically_with_exact_volumes() {
-    meshes_periodically("text/small.txt", "step", Some(2e-5), 0.01);
+    meshes_periodically("text/small.txt", "step", Some(2e-5), 1, 0.01);
 }
 
-/// The SVPGen fixture at the default mesh size: a window 0.66 µm from a box side on a sphere
-/// centred at a box corner (a neck of its face, refined on both sides, see `refine.rs`), a
-/// pair 1.5e-4 R̄ apart. The volumes are within 3 %, not 1 %: the straight tetrahedra inscribe
-/// the spheres, and at the default size the sag of the interface triangles takes 2.7 % from the
-/// solid (0.66 % from the fluid; see docs/geo.md).
+/// The SVPGen fixture at the default mesh size with curved (10-node) tetrahedra: a window
+/// 0.66 µm from a box side on a sphere centred at a box corner (a neck of its face, refined on
+/// both sides, see `refine.rs`), a pair 1.5e-4 R̄ apart. Volumes within 1 % (measured 5e-6
+/// and 1.3e-5). With straight tetrahedra the same mesh is 0.66 % / 2.65 % off: they inscribe
+/// the spheres (docs/geo.md; `gmsh_meshing_figures` prints it).
 #[test]
-fn gmsh_meshes_the_svpgen_fixture_periodically() {
-    meshes_periodically("svpgen/0_sphin.txt", "step", None, 0.03);
+fn gmsh_meshes_the_svpgen_fixture_periodically_with_exact_volumes() {
+    meshes_periodically("svpgen/0_sphin.txt", "step", None, 2, 0.01);
 }
 
-/// KNOWN FAILURE (ignored; issue 7): the acceptance's 1 % on both volumes at the default size
-/// (the SVPGen solid is 2.7 % off, see above); on the N = 100 REV gmsh's surface mesh folds 10
-/// triangles of one spherical face where a neck lies 1.9° from its sphere's parametric pole
-/// (3D: "Invalid boundary mesh (overlapping facets)"); in occ mode the fragments' bounding
-/// boxes misclass fluid fragments. See docs/geo.md. Run with `--ignored`.
+/// KNOWN FAILURE (ignored; issue 7): on the N = 100 REV gmsh's surface mesh folds 10 triangles
+/// of one spherical face where a neck lies 1.9° from its sphere's parametric pole (3D:
+/// "Invalid boundary mesh (overlapping facets)"); in occ mode gmsh finds no periodic
+/// counterpart for some side triangles. See docs/geo.md. Run with `--ignored`.
 #[test]
 #[ignore]
 fn gmsh_meshes_real_revs_periodically_with_exact_volumes() {
-    meshes_periodically("svpgen/0_sphin.txt", "step", None, 0.01);
-    meshes_periodically("step/rev100.txt", "step", None, 0.01);
-    meshes_periodically("step/rev100.txt", "occ", None, 0.01);
+    meshes_periodically("step/rev100.txt", "step", None, 2, 0.01);
+    meshes_periodically("svpgen/0_sphin.txt", "occ", None, 2, 0.01);
+    meshes_periodically("step/rev100.txt", "occ", None, 2, 0.01);
 }
 
 /// Benchmark output, not a timed test (ignored; run in release with `--ignored --nocapture`):
-/// gmsh's geometry and meshing times and the tetrahedra of both modes for the paper-default
+/// gmsh's geometry and meshing times and the tetrahedra of both modes (step mode with straight
+/// and curved tetrahedra) for the paper-default
 /// N = 100 REV and the SVPGen fixture at the default mesh size, with the meshed volumes'
 /// errors. Prints one line per run; fails only if gmsh fails to mesh.
 #[test]
@@ -172,9 +173,9 @@ fn gmsh_meshing_figures() {
     for rel in ["step/rev100.txt", "svpgen/0_sphin.txt"] {
         let scene = read(&fixture(rel));
         let m = foamexport_measure::measure(&scene).unwrap();
-        for mode in ["step", "occ"] {
+        for (mode, order) in [("step", 1), ("step", 2), ("occ", 1)] {
             let d = tempfile::tempdir().unwrap();
-            let geo = export(&scene, mode, d.path());
+            let geo = export_with(&scene, mode, None, order, d.path());
             let v = check(
                 &geo,
                 &[
@@ -187,7 +188,7 @@ fn gmsh_meshing_figures() {
                 ],
             );
             println!(
-                "{rel} {mode}: N = {}, geometry {} s, mesh {} s, tetrahedra fluid {} solid {}, \
+                "{rel} {mode} order {order}: N = {}, geometry {} s, mesh {} s, tetrahedra fluid {} solid {}, \
                  volume errors fluid {} solid {}, periodic mismatch {} m, ok {}",
                 scene.spheres.len(),
                 v["geometry_s"],

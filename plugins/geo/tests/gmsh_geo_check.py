@@ -25,17 +25,25 @@ PATCHES = ["interface", "xmin", "xmax", "ymin", "ymax", "zmin", "zmax"]
 
 
 def tet_volume(X, tags):
+    """Volume and count of the tetrahedra of volume entities `tags`: straight 4-node ones from
+    their corners, curved 10-node ones (`Mesh.ElementOrder = 2`) by a degree-3 Gauss rule on
+    |det J|, exact for their cubic Jacobian."""
     tot = 0.0
     n = 0
     for t in tags:
         types, _, nodes = gmsh.model.mesh.getElements(3, t)
         for ty, nd in zip(types, nodes):
-            if ty != 4:
-                continue
-            q = X[nd.astype(np.int64).reshape(-1, 4)]
-            a, b, c = q[:, 1] - q[:, 0], q[:, 2] - q[:, 0], q[:, 3] - q[:, 0]
-            tot += np.abs(np.einsum("ij,ij->i", a, np.cross(b, c))).sum() / 6.0
-            n += len(q)
+            if ty == 4:
+                q = X[nd.astype(np.int64).reshape(-1, 4)]
+                a, b, c = q[:, 1] - q[:, 0], q[:, 2] - q[:, 0], q[:, 3] - q[:, 0]
+                tot += np.abs(np.einsum("ij,ij->i", a, np.cross(b, c))).sum() / 6.0
+                n += len(q)
+            elif ty == 11:
+                local, weights = gmsh.model.mesh.getIntegrationPoints(11, "Gauss3")
+                _, dets, _ = gmsh.model.mesh.getJacobians(11, local, t)
+                dets = np.asarray(dets).reshape(-1, len(weights))
+                tot += np.abs(dets @ np.asarray(weights)).sum()
+                n += dets.shape[0]
     return tot, n
 
 
