@@ -14,12 +14,11 @@
 //!   by `BooleanFragments` (never fuse-then-cut); fragments are classified fluid/solid by
 //!   bounding box. gmsh owns the geometry; slow for large N.
 //!
-//! **Current status.** Step mode meshes the golden small scene (volumes within 0.5 %) and the
-//! SVPGen fixture (fluid −0.66 %, solid +2.65 % at the default size: the inscribed interface's
-//! sag) in 3D, periodic and conformal; on the N = 100 REV gmsh folds the surface mesh of one
-//! face whose boundary passes 1.9° from its parametric pole and the 3D mesh stops; occ mode
-//! builds and classifies the fragments right but does not mesh periodically yet. See
-//! `docs/geo.md`.
+//! **Current status.** Step mode meshes the golden small scene, the SVPGen fixture and the
+//! N = 100 REV in 3D, periodic and conformal; with curved tetrahedra (`mesh-order=2`) the
+//! meshed volumes are within 2e-5 of exact, with straight ones the inscribed interface's sag
+//! takes 1.9–2.7 % from the solid at the default size. occ mode builds and classifies the
+//! fragments right but does not mesh periodically yet. See `docs/geo.md`.
 //!
 //! **Units.** Scene in metres; the model inside gmsh is in mm; the mesh gmsh writes is in
 //! metres (`Mesh.ScalingFactor`), or mm with `units=mm`.
@@ -33,7 +32,7 @@ use foamexport_api::plugin::output_path;
 use foamexport_api::{
     CheckOutcome, ExportOptions, Exporter, OutputSet, PendingFile, PluginError, Reader, Scene,
 };
-use foamexport_step::{Body, Mode, Shift, StepOptions, Units};
+use foamexport_step::{Body, Frames, Mode, Shift, StepOptions, Units};
 use options::{GeoMode, GeoOptions, MeshUnit};
 use script::{geo_text, StepSource};
 use std::path::{Path, PathBuf};
@@ -95,6 +94,7 @@ impl Exporter for GeoExporter {
                     body: Body::Both,
                     mode: Mode::Brep,
                     shift: Shift::None,
+                    frames: Frames::PoleClearance,
                 };
                 // The geometry of the surface model is written by the STEP writer's code; its
                 // solid form is checked here (structure, exact volumes) before the model is used.

@@ -147,14 +147,19 @@ fn gmsh_meshes_the_svpgen_fixture_periodically_with_exact_volumes() {
     meshes_periodically("svpgen/0_sphin.txt", "step", None, 2, 0.01);
 }
 
-/// KNOWN FAILURE (ignored; issue 7): on the N = 100 REV gmsh's surface mesh folds 10 triangles
-/// of one spherical face where a neck lies 1.9° from its sphere's parametric pole (3D:
-/// "Invalid boundary mesh (overlapping facets)"); in occ mode gmsh finds no periodic
-/// counterpart for some side triangles. See docs/geo.md. Run with `--ignored`.
+/// The paper-default N = 100 REV at the default mesh size with curved tetrahedra: meshes only
+/// with the surface model's pole-clearance frames (with the STEP file's first-window frames a
+/// face boundary 1.9° from a pole folds gmsh's triangles, docs/geo.md).
+#[test]
+fn gmsh_meshes_the_n100_rev_periodically_with_exact_volumes() {
+    meshes_periodically("step/rev100.txt", "step", None, 2, 0.01);
+}
+
+/// KNOWN FAILURE (ignored; issue 7): in occ mode gmsh finds no periodic counterpart for some
+/// side triangles of its own fragments. See docs/geo.md. Run with `--ignored`.
 #[test]
 #[ignore]
-fn gmsh_meshes_real_revs_periodically_with_exact_volumes() {
-    meshes_periodically("step/rev100.txt", "step", None, 2, 0.01);
+fn gmsh_meshes_real_revs_periodically_with_exact_volumes_in_occ_mode() {
     meshes_periodically("svpgen/0_sphin.txt", "occ", None, 2, 0.01);
     meshes_periodically("step/rev100.txt", "occ", None, 2, 0.01);
 }

@@ -13,9 +13,24 @@ use crate::nesting::stored_loops;
 use foamexport_brep::{Brep, Curve, Surface};
 use rayon::prelude::*;
 
+/// How the polar axis of each sphere's `SPHERICAL_SURFACE`s is chosen (see [`sphere_frame`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Frames {
+    /// The first window whose poles are both off the faces (default): OpenCASCADE's volumes
+    /// of the N = 100 REV within 3.9e-8 of the box.
+    #[default]
+    FirstWindow,
+    /// Of those windows, the one whose poles are farthest from every face: what gmsh's
+    /// surface mesher needs (it meshes in longitude–latitude space, singular at the poles; a
+    /// boundary 1.9° from a pole folded its triangles on the N = 100 REV). OpenCASCADE's own
+    /// volume integration is worse with these frames (1.6e-6 of that box), so only the `.geo`
+    /// exporter's surface model uses them.
+    PoleClearance,
+}
+
 /// One `(polar axis, reference direction)` per scene sphere, shared by all its periodic
 /// images: [`sphere_frame`] of the sphere's faces; `None` for spheres with no face.
-pub(crate) fn sphere_frames(b: &Brep) -> Vec<Option<(V3, V3)>> {
+pub(crate) fn sphere_frames(b: &Brep, policy: Frames) -> Vec<Option<(V3, V3)>> {
     let n = b.instances.iter().map(|i| i.sphere + 1).max().unwrap_or(0);
     let mut faces_of: Vec<Vec<usize>> = vec![Vec::new(); n];
     for (f, face) in b.faces.iter().enumerate() {
@@ -25,7 +40,7 @@ pub(crate) fn sphere_frames(b: &Brep) -> Vec<Option<(V3, V3)>> {
     }
     faces_of
         .par_iter()
-        .map(|fs| (!fs.is_empty()).then(|| sphere_frame(b, fs)))
+        .map(|fs| (!fs.is_empty()).then(|| sphere_frame(b, fs, policy)))
         .collect()
 }
 
@@ -42,11 +57,12 @@ type SphereFaces = Vec<(V3, f64, Vec<Vec<HalfEdge>>)>;
 /// points and the two sides stay congruent, as gmsh's periodic meshing needs.
 ///
 /// Axis: towards the centre of a window (contact circle), whose cap is buried in the neighbour,
-/// the first (faces, then loop order) whose antipodal pole is off every face too, else the first
-/// with one pole off (OCC then closes the face at the other pole with a degenerated edge); a
-/// sphere without windows keeps z. Reference direction:
-/// [`seam_direction`]. Deterministic.
-fn sphere_frame(b: &Brep, faces: &[usize]) -> (V3, V3) {
+/// whose antipodal pole is off every face too — the first (faces, then loop order) for
+/// [`Frames::FirstWindow`], the one with the largest [`pole_clearance`] (first on ties) for
+/// [`Frames::PoleClearance`] — else the first with one pole off (OCC then closes the face at
+/// the other pole with a degenerated edge); a sphere without windows keeps z. Reference
+/// direction: [`seam_direction`]. Deterministic.
+fn sphere_frame(b: &Brep, faces: &[usize], policy: Frames) -> (V3, V3) {
     let data: SphereFaces = faces
         .iter()
         .filter_map(|&f| match b.faces[f].surface {
@@ -59,6 +75,7 @@ fn sphere_frame(b: &Brep, faces: &[usize]) -> (V3, V3) {
             .any(|(c, r, loops)| point_in_sphere_face(loops, c, *r, &(c + u * *r)))
     };
     let mut one_pole_off = None;
+    let mut best: Option<(f64, V3)> = None;
     for (c, r, loops) in &data {
         for a in loops.iter().flatten().filter_map(|h| h.arc.as_ref()) {
             if on_box_side(b, a) {
@@ -68,15 +85,45 @@ fn sphere_frame(b: &Brep, faces: &[usize]) -> (V3, V3) {
             let u = if d.norm() > 1e-9 * r { d.normalize() } else { a.n };
             let (north, south) = (on_a_face(&u), on_a_face(&-u));
             if !north && !south {
-                return (u, seam_direction(&data, &u));
+                if policy == Frames::FirstWindow {
+                    return (u, seam_direction(&data, &u));
+                }
+                let clearance = pole_clearance(&data, &u).min(pole_clearance(&data, &-u));
+                if best.is_none_or(|(c, _)| clearance > c) {
+                    best = Some((clearance, u));
+                }
             }
             if one_pole_off.is_none() && (!north || !south) {
                 one_pole_off = Some(if north { -u } else { u });
             }
         }
     }
-    let u = one_pole_off.unwrap_or_else(V3::z);
+    let u = best.map(|(_, u)| u).or(one_pole_off).unwrap_or_else(V3::z);
     (u, seam_direction(&data, &u))
+}
+
+/// Samples per arc in [`pole_clearance`].
+const CLEARANCE_SAMPLES: usize = 32;
+
+/// Smallest angle, radians, between the poles `u` of the faces' spheres and the faces'
+/// boundary arcs (sampled at [`CLEARANCE_SAMPLES`] points each: the clearance only ranks
+/// candidate axes, so an error of half a sample spacing does not matter).
+fn pole_clearance(data: &SphereFaces, u: &V3) -> f64 {
+    let mut least = std::f64::consts::PI;
+    for (c, r, loops) in data {
+        for h in loops.iter().flatten() {
+            let Some(a) = &h.arc else { continue };
+            let v0 = h.p0 - a.q;
+            let w = a.n.cross(&v0);
+            for k in 0..=CLEARANCE_SAMPLES {
+                let t = a.sweep * k as f64 / CLEARANCE_SAMPLES as f64;
+                let p = a.q + v0 * t.cos() + w * t.sin();
+                let cos = ((p - c) / *r).dot(u).clamp(-1.0, 1.0);
+                least = least.min(cos.acos());
+            }
+        }
+    }
+    least
 }
 
 /// Whether arc `a` lies on a side of the box (its circle is a sphere's section by the side).

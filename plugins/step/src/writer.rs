@@ -11,7 +11,7 @@
 //! point out of the void, which is what OCC's reader reverses).
 
 use crate::entities::{logical, perpendicular, string, Data};
-use crate::frames::{seam_splits, sphere_frames};
+use crate::frames::{seam_splits, sphere_frames, Frames};
 use crate::geom::{v3, V3};
 use crate::nesting::assign_voids;
 use crate::{Body, Units};
@@ -145,8 +145,8 @@ struct BrepWriter<'a> {
 }
 
 impl<'a> BrepWriter<'a> {
-    fn new(b: &'a Brep, d: &'a mut Data) -> Self {
-        let frames = sphere_frames(b);
+    fn new(b: &'a Brep, d: &'a mut Data, policy: Frames) -> Self {
+        let frames = sphere_frames(b, policy);
         let splits = seam_splits(b, &frames);
         BrepWriter {
             b,
@@ -402,8 +402,8 @@ pub struct FaceSet {
 /// region) and each side curve twice; gmsh then matches periodic curves to the wrong copy and
 /// the fluid and solid meshes are not conformal. With one face set, gmsh builds each volume
 /// from the shared faces (`Surface Loop`, `Volume`) and meshes one conformal, periodic model.
-pub fn write_faceset(b: &Brep, d: &mut Data) -> Result<(usize, FaceSet), String> {
-    let mut w = BrepWriter::new(b, d);
+pub fn write_faceset(b: &Brep, frames: Frames, d: &mut Data) -> Result<(usize, FaceSet), String> {
+    let mut w = BrepWriter::new(b, d, frames);
     let mut list = String::new();
     for f in 0..b.faces.len() {
         let id = w.face(f, true);
@@ -438,8 +438,8 @@ pub fn write_faceset(b: &Brep, d: &mut Data) -> Result<(usize, FaceSet), String>
 }
 
 /// Write the bodies of `b` selected by `body`; returns the solid ids.
-pub fn write_brep(b: &Brep, body: Body, d: &mut Data) -> Result<Vec<usize>, String> {
-    let mut w = BrepWriter::new(b, d);
+pub fn write_brep(b: &Brep, body: Body, frames: Frames, d: &mut Data) -> Result<Vec<usize>, String> {
+    let mut w = BrepWriter::new(b, d, frames);
     let mut solids = Vec::new();
     if body != Body::Solid {
         solids.extend(w.region(&b.fluid, "fluid")?);
