@@ -17,8 +17,9 @@
 //! **Current status.** Step mode meshes the golden small scene, the SVPGen fixture and the
 //! N = 100 REV in 3D, periodic and conformal; with curved tetrahedra (`mesh-order=2`) the
 //! meshed volumes are within 2e-5 of exact, with straight ones the inscribed interface's sag
-//! takes 1.9–2.7 % from the solid at the default size. occ mode builds and classifies the
-//! fragments right but does not mesh periodically yet. See `docs/geo.md`.
+//! takes 1.9–2.7 % from the solid at the default size. occ mode meshes the N = 100 REV the
+//! same way but not yet the SVPGen fixture (a sphere centred at a box corner). See
+//! `docs/geo.md`.
 //!
 //! **Units.** Scene in metres; the model inside gmsh is in mm; the mesh gmsh writes is in
 //! metres (`Mesh.ScalingFactor`), or mm with `units=mm`.

@@ -88,12 +88,11 @@ fn gmsh_builds_the_geometry_and_groups() {
     if !have_gmsh() {
         return;
     }
+    // The real REVs in step mode and the N = 100 REV in occ mode are meshed below.
     let cases = [
         ("text/small.txt", "step"),
         ("text/small.txt", "occ"),
-        ("svpgen/0_sphin.txt", "step"),
-        ("step/rev100.txt", "step"),
-        ("step/rev100.txt", "occ"),
+        ("svpgen/0_sphin.txt", "occ"),
     ];
     for (rel, mode) in cases {
         let scene = read(&fixture(rel));
@@ -155,13 +154,20 @@ fn gmsh_meshes_the_n100_rev_periodically_with_exact_volumes() {
     meshes_periodically("step/rev100.txt", "step", None, 2, 0.01);
 }
 
-/// KNOWN FAILURE (ignored; issue 7): in occ mode gmsh finds no periodic counterpart for some
-/// side triangles of its own fragments. See docs/geo.md. Run with `--ignored`.
+/// The N = 100 REV in occ mode (gmsh's own fragments, classified by triangulated bounding
+/// boxes) with curved tetrahedra: measured fluid +2.7e-6, solid +6.6e-5.
+#[test]
+fn gmsh_meshes_the_n100_rev_periodically_with_exact_volumes_in_occ_mode() {
+    meshes_periodically("step/rev100.txt", "occ", None, 2, 0.01);
+}
+
+/// KNOWN FAILURE (ignored; issue 7): on the SVPGen fixture in occ mode gmsh's meshing raises
+/// "Could not find periodic counterpart of triangle nodes 1403 1430 8" (a sphere centred
+/// exactly at a box corner). See docs/geo.md. Run with `--ignored`.
 #[test]
 #[ignore]
-fn gmsh_meshes_real_revs_periodically_with_exact_volumes_in_occ_mode() {
+fn gmsh_meshes_the_svpgen_fixture_in_occ_mode() {
     meshes_periodically("svpgen/0_sphin.txt", "occ", None, 2, 0.01);
-    meshes_periodically("step/rev100.txt", "occ", None, 2, 0.01);
 }
 
 /// Benchmark output, not a timed test (ignored; run in release with `--ignored --nocapture`):
