@@ -170,6 +170,43 @@ fn gmsh_meshes_the_svpgen_fixture_in_occ_mode() {
     meshes_periodically("svpgen/0_sphin.txt", "occ", None, 2, 0.01);
 }
 
+/// The exporter's own `check-mesh` (the `gmsh` binary, msh 2.2, our reader) on curved
+/// tetrahedra: the small scene at order 2 is within 1e-4 of both exact volumes (measured
+/// −9.4e-5 / +8.5e-6; straight tetrahedra at this size: fluid −2.3 %), which holds only if the
+/// 10-node reader's node order and quadrature are right.
+#[test]
+fn the_exporters_mesh_check_integrates_curved_tetrahedra() {
+    let on_path = Command::new("gmsh")
+        .arg("--version")
+        .output()
+        .map(|o| o.status.success());
+    if on_path.map(|ok| !ok).unwrap_or(true) {
+        if std::env::var("CI").as_deref() == Ok("true") {
+            panic!("CI=true but the gmsh binary is not on PATH: run scripts/setup.sh");
+        }
+        println!("SKIP: gmsh not on PATH");
+        return;
+    }
+    let scene = read(&fixture("text/small.txt"));
+    let mut o = ExportOptions::default();
+    for (k, v) in [("mesh-order", "2"), ("mesh-size", "5e-5"), ("check-mesh", "true")] {
+        o.extra.insert(k.into(), v.into());
+    }
+    let d = tempfile::tempdir().unwrap();
+    let mut out = OutputSet::new();
+    let outcomes = GeoExporter
+        .export(&scene, &o, &d.path().join("foam"), &mut out)
+        .unwrap();
+    let mesh = outcomes
+        .iter()
+        .find(|c| c.name == "geo-mesh")
+        .expect("geo-mesh ran");
+    assert!(mesh.passed, "{}", mesh.message);
+    for k in ["fluid_rel_error", "solid_rel_error"] {
+        assert!(mesh.figures[k].abs() < 1e-4, "{k}: {}", mesh.message);
+    }
+}
+
 /// Benchmark output, not a timed test (ignored; run in release with `--ignored --nocapture`):
 /// gmsh's geometry and meshing times and the tetrahedra of both modes (step mode with straight
 /// and curved tetrahedra) for the paper-default
