@@ -215,7 +215,16 @@ pub fn script_check(file: &Path, text: &str) -> CheckOutcome {
         }
     } else {
         // Occ mode: spheres 2..=n+1 defined and fragmented with the box.
-        let spheres = sts.iter().filter(|s| s.text.starts_with("Sphere(")).count();
+        // A sphere's statement follows the `}` that closes the previous one's `Rotate` block
+        // (the splitter cuts at the `;` inside it).
+        let spheres = sts
+            .iter()
+            .filter(|s| {
+                s.text
+                    .trim_start_matches(|c: char| c == '}' || c.is_whitespace())
+                    .starts_with("Sphere(")
+            })
+            .count();
         figures.insert("spheres".into(), spheres as f64);
         let boxes = sts.iter().filter(|s| s.text.starts_with("Box(1)")).count();
         let frag = format!(

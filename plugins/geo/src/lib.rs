@@ -17,9 +17,9 @@
 //! **Current status.** Step mode meshes the golden small scene, the SVPGen fixture and the
 //! N = 100 REV in 3D, periodic and conformal; with curved tetrahedra (`mesh-order=2`) the
 //! meshed volumes are within 2e-5 of exact, with straight ones the inscribed interface's sag
-//! takes 1.9–2.7 % from the solid at the default size. occ mode meshes the N = 100 REV the
-//! same way but not yet the SVPGen fixture (a sphere centred at a box corner). See
-//! `docs/geo.md`.
+//! takes 1.9–2.7 % from the solid at the default size. occ mode meshes both the same way
+//! (fragments classified by triangulated bounding boxes, sphere primitives turned so no pole
+//! lies on a box edge). See `docs/geo.md`.
 //!
 //! **Units.** Scene in metres; the model inside gmsh is in mm; the mesh gmsh writes is in
 //! metres (`Mesh.ScalingFactor`), or mm with `units=mm`.

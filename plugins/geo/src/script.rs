@@ -142,6 +142,11 @@ fn step_geometry(g: &mut String, src: &StepSource) {
     let _ = writeln!(g, "solid() = {{{}:{}}};", nf + 1, nf + ns);
 }
 
+/// Axis (unit, generic: (1, 2, 3)/√14) and angle (radians) by which occ mode turns every sphere
+/// primitive about its centre, so that no pole or seam falls on a box edge or side.
+const SPHERE_TURN_AXIS: [f64; 3] = [0.2672612419124244, 0.5345224838248488, 0.8017837257372732];
+const SPHERE_TURN_ANGLE: f64 = 0.7;
+
 fn occ_geometry(g: &mut String, scene: &Scene) {
     let s = MODEL_SCALE;
     let ims = images(scene);
@@ -154,15 +159,32 @@ fn occ_geometry(g: &mut String, scene: &Scene) {
     g.push_str("// The box and every sphere image that meets it, fragmented (never fuse-then-cut).\n");
     g.push_str("Box(1) = {x0, y0, z0, x1 - x0, y1 - y0, z1 - z0};\n");
     let mut cx = Vec::new();
+    g.push_str(
+        "// Each sphere is turned about its centre (same ball, other parametrisation): gmsh's\n\
+         // Sphere has its poles on the z axis and its seam in the x-z plane, which for a sphere\n\
+         // centred on a box edge or corner (SVPGen fixture) lie on the box's edges and sides;\n\
+         // OpenCASCADE's fragments then fail to orient and the side faces are not periodic.\n",
+    );
     for (k, im) in ims.iter().enumerate() {
-        let _ = writeln!(
-            g,
-            "Sphere({}) = {{{}, {}, {}, {}}};",
-            k + 2,
+        let (x, y, z) = (
             num(im.centre[0] * s),
             num(im.centre[1] * s),
             num(im.centre[2] * s),
+        );
+        let _ = writeln!(
+            g,
+            "Sphere({}) = {{{x}, {y}, {z}, {}}};",
+            k + 2,
             num(im.radius * s)
+        );
+        let _ = writeln!(
+            g,
+            "Rotate {{{{{}, {}, {}}}, {{{x}, {y}, {z}}}, {}}} {{ Volume{{{}}}; }}",
+            num(SPHERE_TURN_AXIS[0]),
+            num(SPHERE_TURN_AXIS[1]),
+            num(SPHERE_TURN_AXIS[2]),
+            num(SPHERE_TURN_ANGLE),
+            k + 2
         );
         cx.push([
             im.centre[0] * s,

@@ -88,12 +88,8 @@ fn gmsh_builds_the_geometry_and_groups() {
     if !have_gmsh() {
         return;
     }
-    // The real REVs in step mode and the N = 100 REV in occ mode are meshed below.
-    let cases = [
-        ("text/small.txt", "step"),
-        ("text/small.txt", "occ"),
-        ("svpgen/0_sphin.txt", "occ"),
-    ];
+    // The real REVs are meshed below in both modes.
+    let cases = [("text/small.txt", "step"), ("text/small.txt", "occ")];
     for (rel, mode) in cases {
         let scene = read(&fixture(rel));
         let d = tempfile::tempdir().unwrap();
@@ -161,12 +157,12 @@ fn gmsh_meshes_the_n100_rev_periodically_with_exact_volumes_in_occ_mode() {
     meshes_periodically("step/rev100.txt", "occ", None, 2, 0.01);
 }
 
-/// KNOWN FAILURE (ignored; issue 7): on the SVPGen fixture in occ mode gmsh's meshing raises
-/// "Could not find periodic counterpart of triangle nodes 1403 1430 8" (a sphere centred
-/// exactly at a box corner). See docs/geo.md. Run with `--ignored`.
+/// The SVPGen fixture in occ mode with curved tetrahedra (measured fluid −2.5e-5, solid
+/// +1.5e-4). It has a sphere centred exactly at a box corner: with gmsh's sphere primitives
+/// unturned, their poles lay on the box edges, OpenCASCADE's fragments failed to orient and
+/// gmsh found no periodic counterpart for some side triangles.
 #[test]
-#[ignore]
-fn gmsh_meshes_the_svpgen_fixture_in_occ_mode() {
+fn gmsh_meshes_the_svpgen_fixture_periodically_with_exact_volumes_in_occ_mode() {
     meshes_periodically("svpgen/0_sphin.txt", "occ", None, 2, 0.01);
 }
 
