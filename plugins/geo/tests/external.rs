@@ -100,6 +100,20 @@ fn gmsh_builds_the_geometry_and_groups() {
     }
 }
 
+/// `gmsh_geo_check.py` arguments: the exact fluid and solid volumes of `scene` (m³) and the
+/// relative tolerance of the meshed ones.
+fn exact_volume_args(scene: &Scene, rel_tol: f64) -> Vec<String> {
+    let m = foamexport_measure::measure(scene).unwrap();
+    vec![
+        "--fluid".into(),
+        format!("{:e}", m.union_volume),
+        "--solid".into(),
+        format!("{:e}", m.box_volume - m.union_volume),
+        "--rel-tol".into(),
+        format!("{rel_tol:e}"),
+    ]
+}
+
 /// gmsh meshes the script of `rel` in 3D with elements of `order`: every volume gets
 /// tetrahedra, the meshed fluid and solid volumes are the exact ones within `rel_tol`, and the
 /// nodes of every periodic side pair match after translation (in step mode the fluid and solid
@@ -109,20 +123,9 @@ fn meshes_periodically(rel: &str, mode: &str, mesh_size: Option<f64>, order: u8,
         return;
     }
     let scene = read(&fixture(rel));
-    let m = foamexport_measure::measure(&scene).unwrap();
     let d = tempfile::tempdir().unwrap();
     let geo = export_with(&scene, mode, mesh_size, order, d.path());
-    let v = check(
-        &geo,
-        &[
-            "--fluid".into(),
-            format!("{:e}", m.union_volume),
-            "--solid".into(),
-            format!("{:e}", m.box_volume - m.union_volume),
-            "--rel-tol".into(),
-            format!("{rel_tol:e}"),
-        ],
-    );
+    let v = check(&geo, &exact_volume_args(&scene, rel_tol));
     assert_eq!(v["ok"], true, "{rel} {mode}: {v}");
 }
 
@@ -134,8 +137,8 @@ fn gmsh_meshes_the_small_scene_periodically_with_exact_volumes() {
 
 /// The SVPGen fixture at the default mesh size with curved (10-node) tetrahedra: a window
 /// 0.66 µm from a box side on a sphere centred at a box corner (a neck of its face, refined on
-/// both sides, see `refine.rs`), a pair 1.5e-4 R̄ apart. Volumes within 1 % (measured 5e-6
-/// and 1.3e-5). With straight tetrahedra the same mesh is 0.66 % / 2.65 % off: they inscribe
+/// both sides, see `refine.rs`), a pair 1.5e-4 R̄ apart. Volumes within 1 % (measured
+/// +5.1e-6 and −1.7e-5). With straight tetrahedra the same mesh is 0.66 % / 2.65 % off: they inscribe
 /// the spheres (docs/geo.md; `gmsh_meshing_figures` prints it).
 #[test]
 fn gmsh_meshes_the_svpgen_fixture_periodically_with_exact_volumes() {
@@ -216,21 +219,10 @@ fn gmsh_meshing_figures() {
     }
     for rel in ["step/rev100.txt", "svpgen/0_sphin.txt"] {
         let scene = read(&fixture(rel));
-        let m = foamexport_measure::measure(&scene).unwrap();
         for (mode, order) in [("step", 1), ("step", 2), ("occ", 1)] {
             let d = tempfile::tempdir().unwrap();
             let geo = export_with(&scene, mode, None, order, d.path());
-            let v = check(
-                &geo,
-                &[
-                    "--fluid".into(),
-                    format!("{:e}", m.union_volume),
-                    "--solid".into(),
-                    format!("{:e}", m.box_volume - m.union_volume),
-                    "--rel-tol".into(),
-                    "1".into(),
-                ],
-            );
+            let v = check(&geo, &exact_volume_args(&scene, 1.0));
             println!(
                 "{rel} {mode} order {order}: N = {}, geometry {} s, mesh {} s, tetrahedra fluid {} solid {}, \
                  volume errors fluid {} solid {}, periodic mismatch {} m, ok {}",
