@@ -247,8 +247,10 @@ pub struct RunArgs {
     /// .geo: also mesh the script with gmsh (on PATH) and compare meshed and exact volumes.
     #[arg(long)]
     pub check_mesh: bool,
-    /// .geo: element order, `1` (straight 4-node tetrahedra, default; OpenFOAM's gmshToFoam
-    /// reads these) or `2` (curved 10-node tetrahedra with mid-edge nodes on the spheres).
+    /// .geo: element order, `2` (curved 10-node tetrahedra with mid-edge nodes on the spheres,
+    /// default: meshed volumes within ~1e-4 of exact) or `1` (straight 4-node tetrahedra, for
+    /// OpenFOAM's gmshToFoam; they inscribe the spheres: the solid is ~2–3 % too large at the
+    /// default size).
     #[arg(long)]
     pub mesh_order: Option<String>,
     /// Also write PREFIX_stats.svg: four histograms of the sample — bubble diameter (µm; with

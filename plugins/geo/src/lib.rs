@@ -14,12 +14,12 @@
 //!   by `BooleanFragments` (never fuse-then-cut); fragments are classified fluid/solid by
 //!   bounding box. gmsh owns the geometry; slow for large N.
 //!
-//! **Current status.** Step mode meshes the golden small scene, the SVPGen fixture and the
-//! N = 100 REV in 3D, periodic and conformal; with curved tetrahedra (`mesh-order=2`) the
-//! meshed volumes are within 2e-5 of exact, with straight ones the inscribed interface's sag
-//! takes 1.9–2.7 % from the solid at the default size. occ mode meshes both the same way
-//! (fragments classified by triangulated bounding boxes, sphere primitives turned so no pole
-//! lies on a box edge). See `docs/geo.md`.
+//! **Current status.** Both modes mesh the golden small scene, the SVPGen fixture and the
+//! N = 100 REV in 3D, periodic and conformal. With curved tetrahedra (`mesh-order=2`, the
+//! default) the meshed volumes are within 2e-4 of exact; with straight ones (`mesh-order=1`,
+//! for OpenFOAM's `gmshToFoam`) the inscribed interface's sag takes 1.9–2.7 % from the solid
+//! at the default size. occ mode classifies fragments by triangulated bounding boxes and turns
+//! the sphere primitives so no pole lies on a box edge. See `docs/geo.md`.
 //!
 //! **Units.** Scene in metres; the model inside gmsh is in mm; the mesh gmsh writes is in
 //! metres (`Mesh.ScalingFactor`), or mm with `units=mm`.

@@ -34,9 +34,12 @@ pub struct GeoOptions {
     pub unit: MeshUnit,
     /// `check-mesh` = `true`: also mesh with gmsh (on PATH) and compare the meshed volumes.
     pub check_mesh: bool,
-    /// `mesh-order` = `1` | `2`: straight 4-node tetrahedra (default; what OpenFOAM's
-    /// `gmshToFoam` reads) or curved 10-node ones whose mid-edge nodes lie on the spheres (FEA
-    /// codes; the interface's sag, the whole volume error of order 1, nearly vanishes).
+    /// `mesh-order` = `2` | `1`: curved 10-node tetrahedra whose mid-edge nodes lie on the
+    /// spheres (default: meshed volumes within ~1e-4 of exact; Elmer, FEniCS, code_aster) or
+    /// straight 4-node ones (what OpenFOAM's `gmshToFoam` reads; they inscribe the spheres, and
+    /// the interface's sag takes ~2–3 % from the solid at the default size). Why 2 is the
+    /// default: straight tetrahedra within 1 % on the solid need ~5× the elements (measured in
+    /// `docs/geo.md`), curved ones cost ~1.8× the meshing time of the same mesh.
     pub order: u8,
 }
 
@@ -73,8 +76,8 @@ impl GeoOptions {
             Some(v) => return Err(bad("check-mesh", v, "true or false")),
         };
         let order = match get("mesh-order").as_deref() {
-            None | Some("1") => 1,
-            Some("2") => 2,
+            None | Some("2") => 2,
+            Some("1") => 1,
             Some(v) => return Err(bad("mesh-order", v, "1 or 2")),
         };
         Ok(Self {

@@ -322,11 +322,12 @@ fn sizes(g: &mut String, scene: &Scene, o: &GeoOptions) {
     let _ = writeln!(g, "Mesh.MeshSizeMax = {};", num(h * s));
     let _ = writeln!(g, "Mesh.MeshSizeMin = {};", num(floor));
     g.push_str("Mesh.MeshSizeFromCurvature = 16;\n");
-    if o.order == 2 {
-        g.push_str(
-            "// Curved 10-node tetrahedra: mid-edge nodes on the exact surfaces.\nMesh.ElementOrder = 2;\n",
-        );
-    }
+    // Written either way, so a user's gmsh defaults cannot change the elements.
+    g.push_str(if o.order == 2 {
+        "// Curved 10-node tetrahedra: mid-edge nodes on the exact surfaces.\nMesh.ElementOrder = 2;\n"
+    } else {
+        "// Straight 4-node tetrahedra (OpenFOAM's gmshToFoam): they inscribe the spheres.\nMesh.ElementOrder = 1;\n"
+    });
     let _ = writeln!(
         g,
         "Mesh.ScalingFactor = {};",

@@ -79,6 +79,39 @@ fn the_check_rejects_a_script_whose_merged_file_is_missing() {
     assert!(!sc.passed && sc.message.contains("does not exist"), "{sc:?}");
 }
 
+/// The element order is always written (a user's gmsh defaults cannot change it): curved
+/// 10-node tetrahedra by default, straight ones with `mesh-order=1`.
+#[test]
+fn the_script_states_its_element_order() {
+    for (order, line) in [
+        (None, "Mesh.ElementOrder = 2;"),
+        (Some("2"), "Mesh.ElementOrder = 2;"),
+        (Some("1"), "Mesh.ElementOrder = 1;"),
+    ] {
+        let d = tempfile::tempdir().unwrap();
+        let mut o = ExportOptions::default();
+        if let Some(k) = order {
+            o.extra.insert("mesh-order".into(), k.into());
+        }
+        let mut out = OutputSet::new();
+        GeoExporter
+            .export(&small_scene(), &o, &d.path().join("foam"), &mut out)
+            .unwrap();
+        let geo = out
+            .commit()
+            .unwrap()
+            .into_iter()
+            .find(|p| p.extension().unwrap() == "geo")
+            .unwrap();
+        let text = std::fs::read_to_string(geo).unwrap();
+        let orders: Vec<&str> = text
+            .lines()
+            .filter(|l| l.starts_with("Mesh.ElementOrder"))
+            .collect();
+        assert_eq!(orders, [line], "{order:?}");
+    }
+}
+
 #[test]
 fn bad_options_are_bad_input_and_write_nothing() {
     for (k, v) in [

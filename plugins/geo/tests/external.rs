@@ -41,13 +41,16 @@ fn have_gmsh() -> bool {
 
 /// Export `scene` in `mode` into `dir`; returns the script path.
 fn export(scene: &Scene, mode: &str, dir: &Path) -> PathBuf {
-    export_with(scene, mode, None, 1, dir)
+    export_with(scene, mode, None, None, dir)
 }
 
-fn export_with(scene: &Scene, mode: &str, mesh_size: Option<f64>, order: u8, dir: &Path) -> PathBuf {
+/// Export with an optional mesh size (m) and element order (`None`: the exporter's default).
+fn export_with(scene: &Scene, mode: &str, mesh_size: Option<f64>, order: Option<u8>, dir: &Path) -> PathBuf {
     let mut o = ExportOptions::default();
     o.extra.insert("geo-mode".into(), mode.into());
-    o.extra.insert("mesh-order".into(), order.to_string());
+    if let Some(order) = order {
+        o.extra.insert("mesh-order".into(), order.to_string());
+    }
     if let Some(h) = mesh_size {
         o.extra.insert("mesh-size".into(), format!("{h:e}"));
     }
@@ -118,7 +121,7 @@ fn exact_volume_args(scene: &Scene, rel_tol: f64) -> Vec<String> {
 /// tetrahedra, the meshed fluid and solid volumes are the exact ones within `rel_tol`, and the
 /// nodes of every periodic side pair match after translation (in step mode the fluid and solid
 /// share their interface faces, so the mesh is conformal by construction).
-fn meshes_periodically(rel: &str, mode: &str, mesh_size: Option<f64>, order: u8, rel_tol: f64) {
+fn meshes_periodically(rel: &str, mode: &str, mesh_size: Option<f64>, order: Option<u8>, rel_tol: f64) {
     if !have_gmsh() {
         return;
     }
@@ -132,41 +135,41 @@ fn meshes_periodically(rel: &str, mode: &str, mesh_size: Option<f64>, order: u8,
 /// The golden small scene (a sphere 1e-7 m from a side, one at a corner, a closed pore).
 #[test]
 fn gmsh_meshes_the_small_scene_periodically_with_exact_volumes() {
-    meshes_periodically("text/small.txt", "step", Some(2e-5), 1, 0.01);
+    meshes_periodically("text/small.txt", "step", Some(2e-5), Some(1), 0.01);
 }
 
-/// The SVPGen fixture at the default mesh size with curved (10-node) tetrahedra: a window
+/// The SVPGen fixture at the default mesh size and order (curved 10-node tetrahedra): a window
 /// 0.66 µm from a box side on a sphere centred at a box corner (a neck of its face, refined on
 /// both sides, see `refine.rs`), a pair 1.5e-4 R̄ apart. Volumes within 1 % (measured
 /// +5.1e-6 and −1.7e-5). With straight tetrahedra the same mesh is 0.66 % / 2.65 % off: they inscribe
 /// the spheres (docs/geo.md; `gmsh_meshing_figures` prints it).
 #[test]
 fn gmsh_meshes_the_svpgen_fixture_periodically_with_exact_volumes() {
-    meshes_periodically("svpgen/0_sphin.txt", "step", None, 2, 0.01);
+    meshes_periodically("svpgen/0_sphin.txt", "step", None, None, 0.01);
 }
 
-/// The paper-default N = 100 REV at the default mesh size with curved tetrahedra: meshes only
+/// The paper-default N = 100 REV at the default mesh size and order: meshes only
 /// with the surface model's pole-clearance frames (with the STEP file's first-window frames a
 /// face boundary 1.9° from a pole folds gmsh's triangles, docs/geo.md).
 #[test]
 fn gmsh_meshes_the_n100_rev_periodically_with_exact_volumes() {
-    meshes_periodically("step/rev100.txt", "step", None, 2, 0.01);
+    meshes_periodically("step/rev100.txt", "step", None, None, 0.01);
 }
 
 /// The N = 100 REV in occ mode (gmsh's own fragments, classified by triangulated bounding
-/// boxes) with curved tetrahedra: measured fluid +2.7e-6, solid +6.6e-5.
+/// boxes) at the default order: measured fluid +2.7e-6, solid +6.6e-5.
 #[test]
 fn gmsh_meshes_the_n100_rev_periodically_with_exact_volumes_in_occ_mode() {
-    meshes_periodically("step/rev100.txt", "occ", None, 2, 0.01);
+    meshes_periodically("step/rev100.txt", "occ", None, None, 0.01);
 }
 
-/// The SVPGen fixture in occ mode with curved tetrahedra (measured fluid −2.5e-5, solid
+/// The SVPGen fixture in occ mode at the default order (measured fluid −2.5e-5, solid
 /// +1.5e-4). It has a sphere centred exactly at a box corner: with gmsh's sphere primitives
 /// unturned, their poles lay on the box edges, OpenCASCADE's fragments failed to orient and
 /// gmsh found no periodic counterpart for some side triangles.
 #[test]
 fn gmsh_meshes_the_svpgen_fixture_periodically_with_exact_volumes_in_occ_mode() {
-    meshes_periodically("svpgen/0_sphin.txt", "occ", None, 2, 0.01);
+    meshes_periodically("svpgen/0_sphin.txt", "occ", None, None, 0.01);
 }
 
 /// The exporter's own `check-mesh` (the `gmsh` binary, msh 2.2, our reader) on curved
@@ -207,8 +210,8 @@ fn the_exporters_mesh_check_integrates_curved_tetrahedra() {
 }
 
 /// Benchmark output, not a timed test (ignored; run in release with `--ignored --nocapture`):
-/// gmsh's geometry and meshing times and the tetrahedra of both modes (step mode with straight
-/// and curved tetrahedra) for the paper-default
+/// gmsh's geometry and meshing times and the tetrahedra of both modes at the default order
+/// (curved tetrahedra) and of step mode with straight ones, for the paper-default
 /// N = 100 REV and the SVPGen fixture at the default mesh size, with the meshed volumes'
 /// errors. Prints one line per run; fails only if gmsh fails to mesh.
 #[test]
@@ -219,13 +222,14 @@ fn gmsh_meshing_figures() {
     }
     for rel in ["step/rev100.txt", "svpgen/0_sphin.txt"] {
         let scene = read(&fixture(rel));
-        for (mode, order) in [("step", 1), ("step", 2), ("occ", 1)] {
+        for (mode, order) in [("step", Some(1)), ("step", None), ("occ", None)] {
             let d = tempfile::tempdir().unwrap();
             let geo = export_with(&scene, mode, None, order, d.path());
             let v = check(&geo, &exact_volume_args(&scene, 1.0));
             println!(
-                "{rel} {mode} order {order}: N = {}, geometry {} s, mesh {} s, tetrahedra fluid {} solid {}, \
+                "{rel} {mode} order {}: N = {}, geometry {} s, mesh {} s, tetrahedra fluid {} solid {}, \
                  volume errors fluid {} solid {}, periodic mismatch {} m, ok {}",
+                order.map_or("2 (default)".to_string(), |k| k.to_string()),
                 scene.spheres.len(),
                 v["geometry_s"],
                 v["mesh_s"],
