@@ -56,6 +56,8 @@ pub struct CompressionOptions {
     pub tight_minimiser: Minimiser,
     /// Block-Jacobi preconditioning of L-BFGS.
     pub precondition: bool,
+    /// L-BFGS in local rounds once few bubbles are unbalanced ([`super::local`]).
+    pub local_rounds: bool,
     /// When the jump goes straight to the target above jamming: jump to φ = target + this
     /// instead, where the relaxed union porosity is expected to reach the target, so that
     /// the rearrangement after the jump happens once, at the size the search starts from
@@ -83,6 +85,7 @@ impl Default for CompressionOptions {
             // reached 1e-3 (bisection stage 1.0–10.8 s → 0.8–4.1 s).
             tight_minimiser: Minimiser::NewtonCg,
             precondition: true,
+            local_rounds: true,
             first_overshoot: FIRST_OVERSHOOT,
         }
     }
@@ -147,6 +150,7 @@ fn relax_with(
         abs_tol,
         max_iter: opts.max_iter_per_relax,
         precondition,
+        local: opts.local_rounds,
         ..MinOptions::default()
     };
     let method = if rel_tol <= 1e-4 && rel_tol > 0.0 {

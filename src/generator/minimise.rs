@@ -27,6 +27,8 @@ pub struct MinOptions {
     pub memory: usize,
     /// Block-Jacobi preconditioned L-BFGS (H₀ = γ·(Σ k n nᵀ + μI)⁻¹ per bubble).
     pub precondition: bool,
+    /// L-BFGS in local rounds once few bubbles are unbalanced ([`super::local`]).
+    pub local: bool,
 }
 
 impl Default for MinOptions {
@@ -38,6 +40,7 @@ impl Default for MinOptions {
             max_step: 0.1,
             memory: 10,
             precondition: true,
+            local: false,
         }
     }
 }
@@ -207,6 +210,9 @@ pub(super) fn line_search(
 /// Minimise with the chosen method.
 pub fn minimise(sys: &mut System, method: Minimiser, o: &MinOptions) -> MinResult {
     match method {
+        Minimiser::Lbfgs if o.local => {
+            super::local::lbfgs_local(sys, o, &mut super::local::LocalStats::default())
+        }
         Minimiser::Lbfgs => lbfgs(sys, o),
         Minimiser::Fire => fire(sys, o),
         Minimiser::NewtonCg => super::newton_cg::hybrid(sys, o, &mut super::newton_cg::CgStats::default()),

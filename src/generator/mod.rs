@@ -11,6 +11,7 @@
 
 pub mod compression;
 pub mod distribution;
+pub mod local;
 pub mod minimise;
 pub mod newton_cg;
 pub mod order;

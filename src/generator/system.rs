@@ -114,6 +114,10 @@ pub struct System {
     pub want_blocks: bool,
     /// Inverse of (Σ k n nᵀ + μ I) per bubble: xx, xy, xz, yy, yz, zz.
     pub blocks: Vec<[f64; 6]>,
+    /// Bubbles held fixed (empty: none): their gradient is zero and they do not count in
+    /// `max_net_force`; pairs of two fixed bubbles are left out of the list (constant
+    /// energy). The sub-systems of [`super::local`] freeze the shell around their region.
+    pub(super) frozen: Vec<bool>,
 }
 
 const PAR_MIN_PAIRS: usize = 4096;
@@ -295,6 +299,18 @@ struct Partial {
 
 impl System {
     pub fn new(pos: Vec<[f64; 3]>, radii: Vec<f64>, edge: f64, solver: ContactSolver) -> Self {
+        Self::with_frozen(pos, radii, edge, solver, Vec::new())
+    }
+
+    /// A system whose bubbles with `frozen[i]` are held fixed (see [`System::frozen`];
+    /// empty: none).
+    pub(super) fn with_frozen(
+        pos: Vec<[f64; 3]>,
+        radii: Vec<f64>,
+        edge: f64,
+        solver: ContactSolver,
+        frozen: Vec<bool>,
+    ) -> Self {
         let mut s = System {
             pos,
             radii,
@@ -314,6 +330,7 @@ impl System {
             evaluations: 0,
             want_blocks: false,
             blocks: Vec::new(),
+            frozen,
         };
         s.rebuild();
         s
@@ -372,7 +389,13 @@ impl System {
             wrapped.push(w);
             img.push(n);
         }
-        let parts = periodic_pairs_parts(&wrapped, &self.radii, [l; 3], self.skin);
+        let mut parts = periodic_pairs_parts(&wrapped, &self.radii, [l; 3], self.skin);
+        if !self.frozen.is_empty() {
+            let fz = &self.frozen;
+            for p in &mut parts {
+                p.retain(|q| !(fz[q.i as usize] && fz[q.j as usize]));
+            }
+        }
         let radii = &self.radii;
         let to_pair = |p: &PairImage| {
             let (i, j) = (p.i as usize, p.j as usize);
@@ -663,10 +686,15 @@ impl System {
         }
         let part_grad = &self.part_grad;
         let part_blocks = &self.part_blocks;
+        let frozen = &self.frozen;
         let finish = |c0: usize, gc: &mut [[f64; 3]], bc: &mut [[f64; 6]]| -> f64 {
             let mut mx = 0.0f64;
             for (o, g) in gc.iter_mut().enumerate() {
                 let b = c0 + o;
+                if !frozen.is_empty() && frozen[b] {
+                    *g = [0.0; 3];
+                    continue;
+                }
                 let mut a = part_grad[b];
                 for k in 1..PARTS {
                     let q = part_grad[k * n + b];

@@ -32,6 +32,9 @@ fn bench() {
     if let Some(v) = env("BENCH_STEPTOL") {
         o.step_rel_tol = v;
     }
+    if std::env::var("BENCH_NOLOCAL").is_ok() {
+        o.local_rounds = false;
+    }
     if std::env::var("BENCH_NOPRE").is_ok() {
         o.precondition = false;
     }
