@@ -218,23 +218,8 @@ fn region(sys: &System, seeds: &[usize], n: usize) -> (Vec<usize>, Vec<bool>) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::contact::ContactSolver;
-    use rand::{Rng, SeedableRng};
 
-    /// A random packing at sum fraction 0.8 (scaled units), radii 0.6–1.4.
-    fn packed(n: usize, seed: u64) -> System {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let radii: Vec<f64> = (0..n).map(|_| rng.random_range(0.6..1.4)).collect();
-        let vsum: f64 = radii
-            .iter()
-            .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r * r * r)
-            .sum();
-        let edge = (vsum / 0.8).cbrt();
-        let pos = (0..n)
-            .map(|_| std::array::from_fn(|_| rng.random_range(0.0..edge)))
-            .collect();
-        System::new(pos, radii, edge, ContactSolver::ClosedForm)
-    }
+    use crate::generator::tests::packed;
 
     fn norm(v: [f64; 3]) -> f64 {
         (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()

@@ -303,26 +303,7 @@ mod tests {
     use crate::contact::ContactSolver;
     use rand::{Rng, SeedableRng};
 
-    /// A compressed random packing (scaled units) with many contacts.
-    fn packed(n: usize, seed: u64) -> System {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let radii: Vec<f64> = (0..n).map(|_| rng.random_range(0.6..1.4)).collect();
-        let vsum: f64 = radii
-            .iter()
-            .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r * r * r)
-            .sum();
-        let edge = (vsum / 0.8).cbrt();
-        let pos = (0..n)
-            .map(|_| {
-                [
-                    rng.random_range(0.0..edge),
-                    rng.random_range(0.0..edge),
-                    rng.random_range(0.0..edge),
-                ]
-            })
-            .collect();
-        System::new(pos, radii, edge, ContactSolver::ClosedForm)
-    }
+    use crate::generator::tests::packed;
 
     /// Cost of one list rebuild and one evaluation (min over repetitions, robust to a shared
     /// machine): `EVAL_N=100000 cargo test --release --lib eval_and_rebuild_cost -- --ignored

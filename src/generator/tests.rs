@@ -2,6 +2,23 @@
 
 use super::*;
 
+/// A random packing at sum fraction 0.8 (scaled units, radii uniform in 0.6–1.4, centres
+/// uniform in the box): many contacts, far from equilibrium. Shared by the minimiser tests.
+pub(super) fn packed(n: usize, seed: u64) -> system::System {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let radii: Vec<f64> = (0..n).map(|_| rng.random_range(0.6..1.4)).collect();
+    let vsum: f64 = radii
+        .iter()
+        .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r * r * r)
+        .sum();
+    let edge = (vsum / 0.8).cbrt();
+    let pos = (0..n)
+        .map(|_| std::array::from_fn(|_| rng.random_range(0.0..edge)))
+        .collect();
+    system::System::new(pos, radii, edge, crate::contact::ContactSolver::ClosedForm)
+}
+
 #[test]
 #[ignore]
 fn bench() {
