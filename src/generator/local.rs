@@ -59,7 +59,9 @@ pub struct LocalStats {
 /// L-BFGS to the tolerance of `o` through global and local rounds. `iterations` counts the
 /// global iterations plus the local ones weighted by their share of the bubbles (rounded up),
 /// so that it stays a measure of work in full-system iterations.
-/// Plain L-BFGS below [`LOCAL_MIN_BUBBLES`] bubbles.
+///
+/// Below [`LOCAL_MIN_BUBBLES`] bubbles this is plain L-BFGS (the same bits as before the
+/// rounds existed).
 pub fn lbfgs_local(sys: &mut System, o: &MinOptions, stats: &mut LocalStats) -> MinResult {
     if sys.pos.len() < LOCAL_MIN_BUBBLES {
         return lbfgs(sys, o);
