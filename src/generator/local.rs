@@ -60,10 +60,10 @@ pub struct LocalStats {
 /// global iterations plus the local ones weighted by their share of the bubbles (rounded up),
 /// so that it stays a measure of work in full-system iterations.
 ///
-/// Below [`LOCAL_MIN_BUBBLES`] bubbles this is plain L-BFGS (the same bits as before the
-/// rounds existed).
+/// Without `o.local`, or below [`LOCAL_MIN_BUBBLES`] bubbles, this is plain L-BFGS (the
+/// same bits as before the rounds existed).
 pub fn lbfgs_local(sys: &mut System, o: &MinOptions, stats: &mut LocalStats) -> MinResult {
-    if sys.pos.len() < LOCAL_MIN_BUBBLES {
+    if !o.local || sys.pos.len() < LOCAL_MIN_BUBBLES {
         return lbfgs(sys, o);
     }
     rounds(sys, o, stats)

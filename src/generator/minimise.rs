@@ -210,10 +210,7 @@ pub(super) fn line_search(
 /// Minimise with the chosen method.
 pub fn minimise(sys: &mut System, method: Minimiser, o: &MinOptions) -> MinResult {
     match method {
-        Minimiser::Lbfgs if o.local => {
-            super::local::lbfgs_local(sys, o, &mut super::local::LocalStats::default())
-        }
-        Minimiser::Lbfgs => lbfgs(sys, o),
+        Minimiser::Lbfgs => super::local::lbfgs_local(sys, o, &mut super::local::LocalStats::default()),
         Minimiser::Fire => fire(sys, o),
         Minimiser::NewtonCg => super::newton_cg::hybrid(sys, o, &mut super::newton_cg::CgStats::default()),
     }

@@ -264,11 +264,7 @@ pub fn hybrid(sys: &mut System, o: &MinOptions, stats: &mut CgStats) -> MinResul
             rel_tol: NEWTON_SWITCH,
             ..*o
         };
-        let r = if o.local {
-            super::local::lbfgs_local(sys, &o1, &mut super::local::LocalStats::default())
-        } else {
-            super::minimise::lbfgs(sys, &o1)
-        };
+        let r = super::local::lbfgs_local(sys, &o1, &mut super::local::LocalStats::default());
         used += r.iterations;
         if !r.converged && r.iterations >= o.max_iter {
             return r;
