@@ -172,6 +172,27 @@ fn gmsh_meshes_the_svpgen_fixture_periodically_with_exact_volumes_in_occ_mode() 
     meshes_periodically("svpgen/0_sphin.txt", "occ", None, None, 0.01);
 }
 
+/// Known failure (ignored; issue 7 open): the paper-default N = 100 REV of the current
+/// generator, seed 1 (`foamexport -n 100 --seed 1`, the README's main command; saved as
+/// `fixtures/geo/rev100_seed1.txt`), in step mode. gmsh's Delaunay leaves the fluid volume 1
+/// without tetrahedra ("No elements in volume 1" after "Found void region" three times; HXT:
+/// "some volumes of the BRep were not found"), also at `--mesh-size 5.5e-5`. Occ mode meshes
+/// the same scene (order 1: fluid −0.52 %, solid +2.07 %).
+#[test]
+#[ignore]
+fn gmsh_meshes_the_seed1_rev_in_step_mode_known_failure() {
+    meshes_periodically("geo/rev100_seed1.txt", "step", None, None, 0.01);
+}
+
+/// Known failure (ignored; issue 7 open): seed 2 of the same recipe
+/// (`fixtures/geo/rev100_seed2.txt`) in step mode: OpenCASCADE makes 337 surfaces of the
+/// surface model's 336 faces, and the script's own guard stops with that message.
+#[test]
+#[ignore]
+fn gmsh_meshes_the_seed2_rev_in_step_mode_known_failure() {
+    meshes_periodically("geo/rev100_seed2.txt", "step", None, None, 0.01);
+}
+
 /// The exporter's own `check-mesh` (the `gmsh` binary, msh 2.2, our reader) on curved
 /// tetrahedra: the small scene at order 2 is within 1e-4 of both exact volumes (measured
 /// −9.4e-5 / +8.5e-6; straight tetrahedra at this size: fluid −2.3 %), which holds only if the
