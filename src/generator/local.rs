@@ -21,7 +21,7 @@
 //! The sub-systems are built in bubble order (the Morton order of the caller), every choice
 //! depends only on the state: results are the same at any thread count.
 
-use super::minimise::{lbfgs, MinOptions, MinResult};
+use super::minimise::{converged, lbfgs, MinOptions, MinResult};
 use super::system::System;
 
 /// Below this many bubbles [`lbfgs_local`] is plain L-BFGS. Measured (whole process, A/B,
@@ -84,8 +84,7 @@ fn rounds(sys: &mut System, o: &MinOptions, stats: &mut LocalStats) -> MinResult
         }
         sys.want_blocks = o.precondition;
         let ev = sys.evaluate(&mut g);
-        let target = o.abs_tol.max(o.rel_tol * ev.mean_force);
-        if ev.max_net_force <= target {
+        if converged(&ev, o) {
             return MinResult {
                 iterations: used,
                 converged: true,
@@ -93,6 +92,8 @@ fn rounds(sys: &mut System, o: &MinOptions, stats: &mut LocalStats) -> MinResult
                 last: ev,
             };
         }
+        // The force level `converged` tests against (with no contacts the mean force is 0).
+        let target = o.abs_tol.max(o.rel_tol * ev.mean_force);
         let level = SEED_LEVEL * target;
         let seeds: Vec<usize> = (0..n)
             .filter(|&i| {
@@ -155,7 +156,7 @@ fn rounds(sys: &mut System, o: &MinOptions, stats: &mut LocalStats) -> MinResult
     let ev = sys.evaluate(&mut g);
     MinResult {
         iterations: used,
-        converged: ev.max_net_force <= o.abs_tol.max(o.rel_tol * ev.mean_force),
+        converged: converged(&ev, o),
         stalled: last.stalled,
         last: ev,
     }

@@ -55,7 +55,7 @@ pub struct MinResult {
     pub last: Eval,
 }
 
-fn converged(e: &Eval, o: &MinOptions) -> bool {
+pub(super) fn converged(e: &Eval, o: &MinOptions) -> bool {
     e.max_net_force <= o.abs_tol || (e.contacts > 0 && e.max_net_force <= o.rel_tol * e.mean_force)
 }
 
