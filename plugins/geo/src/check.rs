@@ -217,14 +217,11 @@ pub fn script_check(file: &Path, text: &str) -> CheckOutcome {
         // Occ mode: spheres 2..=n+1 defined and fragmented with the box.
         // A sphere's statement follows the `}` that closes the previous one's `Rotate` block
         // (the splitter cuts at the `;` inside it).
-        let spheres = sts
-            .iter()
-            .filter(|s| {
-                s.text
-                    .trim_start_matches(|c: char| c == '}' || c.is_whitespace())
-                    .starts_with("Sphere(")
-            })
-            .count();
+        fn sphere_text(s: &Statement) -> Option<(usize, &str)> {
+            let t = s.text.trim_start_matches(|c: char| c == '}' || c.is_whitespace());
+            t.starts_with("Sphere(").then_some((s.line, t))
+        }
+        let spheres = sts.iter().filter_map(sphere_text).count();
         figures.insert("spheres".into(), spheres as f64);
         let boxes = sts.iter().filter(|s| s.text.starts_with("Box(1)")).count();
         let frag = format!(
@@ -237,9 +234,9 @@ pub fn script_check(file: &Path, text: &str) -> CheckOutcome {
         if spheres == 0 || !text.contains(&frag) {
             problems.push(format!("the {spheres} spheres are not fragmented with the box"));
         }
-        for (k, s) in sts.iter().filter(|s| s.text.starts_with("Sphere(")).enumerate() {
-            if !s.text.starts_with(&format!("Sphere({})", k + 2)) {
-                problems.push(format!("line {}: sphere tags are not 2, 3, … in order", s.line));
+        for (k, (line, t)) in sts.iter().filter_map(sphere_text).enumerate() {
+            if !t.starts_with(&format!("Sphere({})", k + 2)) {
+                problems.push(format!("line {line}: sphere tags are not 2, 3, … in order"));
                 break;
             }
         }

@@ -19,8 +19,9 @@
 //! default) the meshed volumes are within 2e-4 of exact; with straight ones (`mesh-order=1`,
 //! for OpenFOAM's `gmshToFoam`) the inscribed interface's sag takes 1.9–2.7 % from the solid
 //! at the default size. occ mode classifies fragments by triangulated bounding boxes and turns
-//! the sphere primitives so no pole lies on a box edge. Known failures: of three freshly
-//! generated N = 100 REVs, step mode meshes only seed 3 and occ mode only seeds 1 and 2.
+//! the sphere primitives so no pole lies on a box edge. Fresh paper-default N = 100 REVs
+//! (`tests/geo_fresh_revs.rs`): step mode meshes seeds 1–4 and 6, not seed 5 (a 21 nm window:
+//! a 2e-4 rad wedge of solid gmsh cannot recover); occ mode is less robust (docs/geo.md).
 //! See `docs/geo.md`.
 //!
 //! **Units.** Scene in metres; the model inside gmsh is in mm; the mesh gmsh writes is in

@@ -36,6 +36,14 @@ pub const NECK_SIZE: f64 = 0.5;
 /// A neck narrower than this fraction of the global size gets its own refinement.
 pub const NECK_FRACTION: f64 = 0.25;
 
+/// Two crossing circles whose crossing points are closer than this fraction of the global
+/// size get a refinement there. Why more than [`NECK_FRACTION`]: the face between the crossing
+/// points can be a digon (a sliver of sphere between a box side and a window, both arcs
+/// from one crossing point to the other); at the global size each arc is one segment, the two
+/// segments coincide and the sliver's triangles fold onto the neighbours', and gmsh's 3D mesher
+/// then leaves the volume empty ("Found void region"; a fresh N = 100 REV, chord 0.32 h).
+pub const CROSSING_FRACTION: f64 = 1.0;
+
 /// Smallest neck size, as a fraction of the global size: below it gmsh's geometric
 /// tolerances (1e-8 of the model) are the limit, not the mesh size.
 pub const MIN_NECK_FRACTION: f64 = 1e-4;
@@ -51,6 +59,32 @@ fn ball(centre: [f64; 3], r_mean: f64, gap: f64, h: f64) -> Option<Ball> {
         core: 0.5 * (r_mean * h).sqrt(),
         thickness: 0.5 * (r_mean * h).sqrt(),
         size: s.max(MIN_SIZE_FRACTION * h),
+    })
+}
+
+/// A window or box-side circle smaller than this fraction of the global size gets a graded
+/// refinement of its own ([`small_circle_ball`]).
+pub const SMALL_CIRCLE_FRACTION: f64 = 2.0 * MIN_SIZE_FRACTION / NECK_SIZE;
+
+/// A graded ball at a circle of radius `rho` (metres) centred at `q` when the circle is
+/// smaller than [`SMALL_CIRCLE_FRACTION`] of `h`: size [`NECK_SIZE`]·ρ (at least
+/// [`MIN_NECK_FRACTION`]·h) within 2ρ, growing by [`NECK_GROWTH`] to `h`.
+///
+/// Why: the near-tangent pair's [`ball`] has a constant size, floored at
+/// [`MIN_SIZE_FRACTION`]·h; around a window far smaller than that floor (a fresh N = 100 REV,
+/// seed 5, has one of radius 21 nm) gmsh joins the window's short segments to nodes a floor
+/// size away, and the two spheres' long thin triangles cross ("Invalid boundary mesh
+/// (overlapping facets)"). Growing from the circle's own size leaves no such slivers and costs a
+/// few hundred triangles.
+fn small_circle_ball(q: [f64; 3], rho: f64, h: f64) -> Option<Ball> {
+    (rho < SMALL_CIRCLE_FRACTION * h).then(|| {
+        let size = (NECK_SIZE * rho).max(MIN_NECK_FRACTION * h);
+        Ball {
+            centre: q,
+            core: 2.0 * rho,
+            thickness: (h - size) / NECK_GROWTH,
+            size,
+        }
     })
 }
 
@@ -139,7 +173,12 @@ fn neck_balls(a: &Image, caps: &[Cap], h: f64, out: &mut Vec<Ball>) {
                 }
                 2.0 * ((1.0 - in_plane) / s2).sqrt() * sin_between * r
             };
-            if width >= NECK_FRACTION * h {
+            let limit = if gap > 0.0 {
+                NECK_FRACTION
+            } else {
+                CROSSING_FRACTION
+            };
+            if width >= limit * h {
                 continue;
             }
             // The neck's middle: along the great circle from d1 to d2, at θ1 + gap/2.
@@ -182,6 +221,13 @@ pub fn balls(scene: &Scene, h: f64) -> Vec<Ball> {
             let t = (a.radius + 0.5 * gap) / dist;
             let p = std::array::from_fn(|k| a.centre[k] + d[k] * t);
             out.extend(ball(p, 0.5 * (a.radius + c.radius), gap, h));
+            if gap < 0.0 {
+                // The window: radical plane at x from a's centre, circle of radius ρ.
+                let x = (dist * dist + a.radius * a.radius - c.radius * c.radius) / (2.0 * dist);
+                let rho = (a.radius * a.radius - x * x).max(0.0).sqrt();
+                let q = std::array::from_fn(|k| a.centre[k] + d[k] * x / dist);
+                out.extend(small_circle_ball(q, rho, h));
+            }
         }
         for k in 0..3 {
             for side in [b.origin[k], b.origin[k] + b.edges[k]] {
@@ -192,6 +238,14 @@ pub fn balls(scene: &Scene, h: f64) -> Vec<Ball> {
                 let mut p = a.centre;
                 p[k] = side;
                 out.extend(ball(p, a.radius, gap, h));
+                if gap < 0.0 {
+                    let dist = (a.centre[k] - side).abs();
+                    out.extend(small_circle_ball(
+                        p,
+                        (a.radius * a.radius - dist * dist).sqrt(),
+                        h,
+                    ));
+                }
             }
         }
     }

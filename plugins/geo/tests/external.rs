@@ -148,12 +148,35 @@ fn gmsh_meshes_the_svpgen_fixture_periodically_with_exact_volumes() {
     meshes_periodically("svpgen/0_sphin.txt", "step", None, None, 0.01);
 }
 
-/// The paper-default N = 100 REV at the default mesh size and order: meshes only
-/// with the surface model's pole-clearance frames (with the STEP file's first-window frames a
-/// face boundary 1.9° from a pole folds gmsh's triangles, docs/geo.md).
+/// The paper-default N = 100 REV of the README's main command (`foamexport -n 100 --seed 1`,
+/// saved as `fixtures/geo/rev100_seed1.txt`) at the default mesh size and order. It has a
+/// digon face (a sliver of sphere between a box side and a window, chord 0.32 of the mesh
+/// size): until crossing points closer than the mesh size got a refinement
+/// (`refine::CROSSING_FRACTION`) both its arcs were one segment, the sliver folded and gmsh
+/// left the fluid without tetrahedra ("Found void region"). Measured: fluid +1.1e-6, solid
+/// +5.1e-6. (The older `step/rev100.txt` REV is meshed in occ mode below, and in step mode by
+/// `tests/geo_fresh_revs.rs`' sweep of fresh seeds.)
 #[test]
-fn gmsh_meshes_the_n100_rev_periodically_with_exact_volumes() {
-    meshes_periodically("step/rev100.txt", "step", None, None, 0.01);
+fn gmsh_meshes_the_seed1_rev_periodically_with_exact_volumes() {
+    meshes_periodically("geo/rev100_seed1.txt", "step", None, None, 0.01);
+}
+
+/// Seed 2 of the same recipe (`fixtures/geo/rev100_seed2.txt`): OpenCASCADE's reader split one
+/// face of the surface model in two (337 surfaces of 336 faces; the script's guard stopped)
+/// until the seam of every sphere's frame was chosen so that it cuts no face that needs a seam
+/// edge in two, and the `.geo` model's poles were kept 0.1 rad from every boundary arc
+/// (`foamexport_step::frames`). gmsh opening the script runs that guard; the sweep in
+/// `tests/geo_fresh_revs.rs` meshes it (fluid +1.2e-6, solid +6.2e-6).
+#[test]
+fn occ_reads_every_face_of_the_seed2_rev_once() {
+    if !have_gmsh() {
+        return;
+    }
+    let scene = read(&fixture("geo/rev100_seed2.txt"));
+    let d = tempfile::tempdir().unwrap();
+    let geo = export(&scene, "step", d.path());
+    let v = check(&geo, &["--dim".into(), "0".into()]);
+    assert_eq!(v["ok"], true, "{v}");
 }
 
 /// The N = 100 REV in occ mode (gmsh's own fragments, classified by triangulated bounding
@@ -170,27 +193,6 @@ fn gmsh_meshes_the_n100_rev_periodically_with_exact_volumes_in_occ_mode() {
 #[test]
 fn gmsh_meshes_the_svpgen_fixture_periodically_with_exact_volumes_in_occ_mode() {
     meshes_periodically("svpgen/0_sphin.txt", "occ", None, None, 0.01);
-}
-
-/// Known failure (ignored; issue 7 open): the paper-default N = 100 REV of the current
-/// generator, seed 1 (`foamexport -n 100 --seed 1`, the README's main command; saved as
-/// `fixtures/geo/rev100_seed1.txt`), in step mode. gmsh's Delaunay leaves the fluid volume 1
-/// without tetrahedra ("No elements in volume 1" after "Found void region" three times; HXT:
-/// "some volumes of the BRep were not found"), also at `--mesh-size 5.5e-5`. Occ mode meshes
-/// the same scene (order 1: fluid −0.52 %, solid +2.07 %).
-#[test]
-#[ignore]
-fn gmsh_meshes_the_seed1_rev_in_step_mode_known_failure() {
-    meshes_periodically("geo/rev100_seed1.txt", "step", None, None, 0.01);
-}
-
-/// Known failure (ignored; issue 7 open): seed 2 of the same recipe
-/// (`fixtures/geo/rev100_seed2.txt`) in step mode: OpenCASCADE makes 337 surfaces of the
-/// surface model's 336 faces, and the script's own guard stops with that message.
-#[test]
-#[ignore]
-fn gmsh_meshes_the_seed2_rev_in_step_mode_known_failure() {
-    meshes_periodically("geo/rev100_seed2.txt", "step", None, None, 0.01);
 }
 
 /// The exporter's own `check-mesh` (the `gmsh` binary, msh 2.2, our reader) on curved

@@ -56,12 +56,14 @@ type SphereFaces = Vec<(V3, f64, Vec<Vec<HalfEdge>>)>;
 /// frames their seams are translates, so [`seam_splits`] cuts the two circles at translated
 /// points and the two sides stay congruent, as gmsh's periodic meshing needs.
 ///
-/// Axis: towards the centre of a window (contact circle), whose cap is buried in the neighbour,
-/// whose antipodal pole is off every face too — the first (faces, then loop order) for
-/// [`Frames::FirstWindow`], the one with the largest [`pole_clearance`] (first on ties) for
-/// [`Frames::PoleClearance`] — else the first with one pole off (OCC then closes the face at
-/// the other pole with a degenerated edge); a sphere without windows keeps z. Reference
-/// direction: [`seam_direction`]. Deterministic.
+/// Candidate axes, in order: towards the centres of windows (contact circles, whose caps are
+/// buried in the neighbours) whose antipodal pole is off every face too — in face and loop
+/// order for [`Frames::FirstWindow`], by decreasing [`pole_clearance`] (first on ties) for
+/// [`Frames::PoleClearance`] — then windows with one pole off (OCC closes the face at the
+/// other pole with a degenerated edge), then z, then [`SPREAD_AXES`] directions
+/// ([`spread_axis`]). The first axis whose [`seam_direction`] has zero [`SeamCost`] (and,
+/// for the `.geo` model, whose poles are [`MIN_POLE_CLEARANCE`] from every boundary arc)
+/// wins; if none does, the least costly. Deterministic.
 fn sphere_frame(b: &Brep, faces: &[usize], policy: Frames) -> (V3, V3) {
     let data: SphereFaces = faces
         .iter()
@@ -74,8 +76,10 @@ fn sphere_frame(b: &Brep, faces: &[usize], policy: Frames) -> (V3, V3) {
         data.iter()
             .any(|(c, r, loops)| point_in_sphere_face(loops, c, *r, &(c + u * *r)))
     };
-    let mut one_pole_off = None;
-    let mut best: Option<(f64, V3)> = None;
+    // Candidate axes in order of preference: windows with both poles off the faces (the first,
+    // or by clearance), then windows with one pole off, then z.
+    let mut both_off: Vec<(f64, V3)> = Vec::new();
+    let mut one_off: Vec<V3> = Vec::new();
     for (c, r, loops) in &data {
         for a in loops.iter().flatten().filter_map(|h| h.arc.as_ref()) {
             if on_box_side(b, a) {
@@ -85,39 +89,97 @@ fn sphere_frame(b: &Brep, faces: &[usize], policy: Frames) -> (V3, V3) {
             let u = if d.norm() > 1e-9 * r { d.normalize() } else { a.n };
             let (north, south) = (on_a_face(&u), on_a_face(&-u));
             if !north && !south {
-                if policy == Frames::FirstWindow {
-                    return (u, seam_direction(&data, &u));
-                }
-                let clearance = pole_clearance(&data, &u).min(pole_clearance(&data, &-u));
-                if best.is_none_or(|(c, _)| clearance > c) {
-                    best = Some((clearance, u));
-                }
-            }
-            if one_pole_off.is_none() && (!north || !south) {
-                one_pole_off = Some(if north { -u } else { u });
+                let clearance = match policy {
+                    Frames::FirstWindow => 0.0,
+                    Frames::PoleClearance => pole_clearance(&data, &u).min(pole_clearance(&data, &-u)),
+                };
+                both_off.push((clearance, u));
+            } else if !north || !south {
+                one_off.push(if north { -u } else { u });
             }
         }
     }
-    let u = best.map(|(_, u)| u).or(one_pole_off).unwrap_or_else(V3::z);
-    (u, seam_direction(&data, &u))
+    // Stable: ties keep face and loop order.
+    both_off.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let axes: Vec<V3> = both_off
+        .into_iter()
+        .map(|(_, u)| u)
+        .chain(one_off)
+        .take(MAX_WINDOW_AXES)
+        .chain([V3::z()])
+        .chain((0..SPREAD_AXES).map(spread_axis))
+        .collect();
+    let mut fallback: Option<(SeamCost, V3, V3)> = None;
+    for u in &axes {
+        let (mut cost, x) = seam_direction(&data, u);
+        // Only the `.geo` model asks for clearance: with it, OCC's volumes of PREFIX.step
+        // drifted to 1.35e-6 of the N = 100 REV's box (3.9e-8 without).
+        cost.poles_too_close = usize::from(
+            policy == Frames::PoleClearance
+                && pole_clearance(&data, u).min(pole_clearance(&data, &-u)) < MIN_POLE_CLEARANCE,
+        );
+        if cost == SeamCost::default() {
+            return (*u, x);
+        }
+        if fallback.as_ref().is_none_or(|(c, _, _)| cost < *c) {
+            fallback = Some((cost, *u, x));
+        }
+    }
+    let (_, u, x) = fallback.unwrap_or((SeamCost::default(), V3::z(), perpendicular(&V3::z())));
+    (u, x)
 }
 
-/// Samples per arc in [`pole_clearance`].
-const CLEARANCE_SAMPLES: usize = 32;
+/// Most window axes [`sphere_frame`] tries before it turns to z and [`spread_axis`].
+const MAX_WINDOW_AXES: usize = 64;
+
+/// Directions spread over the half sphere tried after the windows ([`spread_axis`]).
+const SPREAD_AXES: usize = 64;
+
+/// Smallest angle, radians, between a pole and a boundary arc not centred on the axis that
+/// [`sphere_frame`] accepts without looking further: OCC's reader approximates each edge's
+/// (u, v) curve, and one passing 1.1° from a pole on the face (u swinging by 2.8 rad) came out
+/// crossing the seam it never crosses, so the reader split the face (fresh N = 100 REV,
+/// seed 2). 0.1 rad ≈ 5.7°.
+const MIN_POLE_CLEARANCE: f64 = 0.1;
+
+/// The `k`-th of [`SPREAD_AXES`] directions on a Fibonacci spiral over the upper half sphere
+/// (an axis and its opposite are the same choice).
+fn spread_axis(k: usize) -> V3 {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let z = 1.0 - (k as f64 + 0.5) / SPREAD_AXES as f64;
+    let rho = (1.0 - z * z).sqrt();
+    let phi = golden * k as f64;
+    V3::new(rho * phi.cos(), rho * phi.sin(), z)
+}
 
 /// Smallest angle, radians, between the poles `u` of the faces' spheres and the faces'
-/// boundary arcs (sampled at [`CLEARANCE_SAMPLES`] points each: the clearance only ranks
-/// candidate axes, so an error of half a sample spacing does not matter).
+/// boundary arcs (exact: the arc's point nearest the pole, or an end).
+///
+/// Circles about the axis count too, by their angular radius: a circle of latitude is a
+/// straight line in (u, v), but one close to a pole is a tiny circle that gmsh's surface
+/// mesher, working in (u, v), joins to nodes far away (a 21 nm window at the pole of its
+/// sphere, fresh N = 100 REV seed 5: "overlapping facets").
 fn pole_clearance(data: &SphereFaces, u: &V3) -> f64 {
     let mut least = std::f64::consts::PI;
     for (c, r, loops) in data {
+        let pole = c + u * *r;
         for h in loops.iter().flatten() {
             let Some(a) = &h.arc else { continue };
-            let v0 = h.p0 - a.q;
-            let w = a.n.cross(&v0);
-            for k in 0..=CLEARANCE_SAMPLES {
-                let t = a.sweep * k as f64 / CLEARANCE_SAMPLES as f64;
-                let p = a.q + v0 * t.cos() + w * t.sin();
+            let mut nearest = vec![h.p0, h.p1];
+            let v0 = (h.p0 - a.q) / a.rho;
+            let w0 = a.n.cross(&v0);
+            let d = pole - a.q;
+            let in_plane = d - a.n * d.dot(&a.n);
+            if in_plane.norm() > 1e-12 * r {
+                let t = in_plane
+                    .dot(&w0)
+                    .atan2(in_plane.dot(&v0))
+                    .rem_euclid(std::f64::consts::TAU);
+                if t <= a.sweep {
+                    nearest.push(a.q + (v0 * t.cos() + w0 * t.sin()) * a.rho);
+                }
+            }
+            for p in nearest {
                 let cos = ((p - c) / *r).dot(u).clamp(-1.0, 1.0);
                 least = least.min(cos.acos());
             }
@@ -139,45 +201,131 @@ fn on_box_side(b: &Brep, a: &Arc) -> bool {
 /// Candidate seam longitudes tried by [`seam_direction`].
 const SEAM_CANDIDATES: usize = 64;
 
-/// Reference direction for polar axis `axis` of a sphere with faces `data`: the first of
-/// [`SEAM_CANDIDATES`] longitudes, starting at [`perpendicular`], whose seam crosses no loop
-/// more than twice (else the one with the fewest crossings of its worst loop).
+/// How far a seam is from one OpenCASCADE's reader takes without splitting a face: zero
+/// (the default) when it splits none; compared lexicographically.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord)]
+struct SeamCost {
+    /// Faces that need a seam edge and that the seam cuts in two ([`seam_cuts_face`]).
+    cut_faces: usize,
+    /// Seam crossings closer than [`MIN_CROSSING_GAP`] to each other or to a vertex.
+    close_crossings: usize,
+    /// 1 when a boundary arc passes within [`MIN_POLE_CLEARANCE`] of a pole.
+    poles_too_close: usize,
+    /// Crossings above two of the worst loop of any face.
+    excess_crossings: usize,
+}
+
+/// Smallest angle, radians, between two crossings of one face's loops with the seam, and
+/// between a crossing and a vertex. Why: a piece of arc between two close crossings is short
+/// and nearly along the meridian; OCC's reader took one (0.023 rad long, fresh N = 100 REV
+/// seed 7) for a seam edge and split the face.
+const MIN_CROSSING_GAP: f64 = 0.05;
+
+/// Reference direction for polar axis `axis` of a sphere with faces `data`, and its
+/// [`SeamCost`]: the first of [`SEAM_CANDIDATES`] longitudes, starting at [`perpendicular`],
+/// with zero cost, else the least costly (first on ties).
 ///
-/// Why: inside a face the seam is cut into pieces by the loops it crosses; a loop crossed three
-/// times leaves a piece with both ends on that loop, which cuts the face in two, and OCC's
-/// reader then splits the face (seen on the N = 100 REV). Why the first and not the "best":
-/// seams turned as far as possible from every circle, or crossing the loops the fewest times
-/// overall, gave OCC volumes off by 1.0e-6 and 1.5e-6 of that REV's box; the plain
-/// perpendicular 3.9e-8.
-fn seam_direction(data: &SphereFaces, axis: &V3) -> V3 {
+/// Why: OCC's reader gives a face that holds a pole or has a loop around the axis (an odd
+/// number of crossings) seam edges along longitude 0, and then meshes and integrates it in
+/// the (u, v) strip cut along the seam; where that cut leaves the face in two pieces, it
+/// splits the face (seen on fresh N = 100 REVs, in PREFIX.step and in the `.geo` model, whose
+/// surface numbering then no longer matches the script). Faces that need no seam edge are
+/// parametrised across longitude 0 as they are; a loop crossed more than twice is still
+/// avoided there. Why the first and not the "best": seams turned as far as possible from
+/// every circle, or crossing the loops the fewest times overall, gave OCC volumes off by
+/// 1.0e-6 and 1.5e-6 of the first N = 100 REV's box; the plain perpendicular 3.9e-8.
+fn seam_direction(data: &SphereFaces, axis: &V3) -> (SeamCost, V3) {
     let x0 = perpendicular(axis);
     let y0 = axis.cross(&x0);
-    let mut best = (usize::MAX, x0);
+    let poles: Vec<(bool, bool)> = data
+        .iter()
+        .map(|(c, r, loops)| {
+            (
+                point_in_sphere_face(loops, c, *r, &(c + axis * *r)),
+                point_in_sphere_face(loops, c, *r, &(c - axis * *r)),
+            )
+        })
+        .collect();
+    let mut best: Option<(SeamCost, V3)> = None;
     for k in 0..SEAM_CANDIDATES {
         let t = std::f64::consts::TAU * k as f64 / SEAM_CANDIDATES as f64;
         let x = x0 * t.cos() + y0 * t.sin();
-        let worst = data
-            .iter()
-            .flat_map(|(c, _, loops)| loops.iter().map(move |lp| (c, lp)))
-            .map(|(c, lp)| {
-                lp.iter()
-                    .filter_map(|h| {
-                        h.arc
-                            .as_ref()
-                            .map(|a| seam_crossings(a, &h.p0, c, (axis, &x)).len())
-                    })
-                    .sum::<usize>()
-            })
-            .max()
-            .unwrap_or(0);
-        if worst <= 2 {
-            return x;
+        let mut cost = SeamCost::default();
+        for ((c, r, loops), &(north, south)) in data.iter().zip(&poles) {
+            // (latitude sine, loop) of every crossing of this face's loops with the seam.
+            let mut crossings: Vec<(f64, usize)> = Vec::new();
+            let mut worst = 0;
+            for (l, lp) in loops.iter().enumerate() {
+                let before = crossings.len();
+                for h in lp {
+                    let Some(a) = &h.arc else { continue };
+                    let u = (h.p0 - a.q) / a.rho;
+                    let v = a.n.cross(&u);
+                    for th in seam_crossings(a, &h.p0, c, (axis, &x)) {
+                        let p = a.q + (u * th.cos() + v * th.sin()) * a.rho;
+                        if (p - h.p0).norm().min((p - h.p1).norm()) < MIN_CROSSING_GAP * r {
+                            cost.close_crossings += 1;
+                        }
+                        crossings.push(((p - c).dot(axis) / r, l));
+                    }
+                }
+                worst = worst.max(crossings.len() - before);
+            }
+            cost.excess_crossings = cost.excess_crossings.max(worst.saturating_sub(2));
+            let mut lat: Vec<f64> = crossings
+                .iter()
+                .map(|&(z, _)| z.clamp(-1.0, 1.0).asin())
+                .collect();
+            lat.sort_by(f64::total_cmp);
+            cost.close_crossings += lat.windows(2).filter(|w| w[1] - w[0] < MIN_CROSSING_GAP).count();
+            let winds = (0..loops.len()).any(|l| crossings.iter().filter(|&&(_, m)| m == l).count() % 2 == 1);
+            if (north || south || winds) && seam_cuts_face(&mut crossings, north, loops.len()) {
+                cost.cut_faces += 1;
+            }
         }
-        if worst < best.0 {
-            best = (worst, x);
+        if cost == SeamCost::default() {
+            return (cost, x);
+        }
+        if best.as_ref().is_none_or(|(b, _)| cost < *b) {
+            best = Some((cost, x));
         }
     }
-    best.1
+    best.unwrap_or((SeamCost::default(), x0))
+}
+
+/// Whether the seam cuts a face in two: `crossings` are (latitude sine, loop) of the seam's
+/// crossings with the face's `n_loops` loops, `north` whether the face holds the north pole.
+///
+/// Walking the seam from north to south, each piece inside the face joins the loops at its
+/// two ends (a piece ending at a pole joins nothing: it is a slit). The face is genus 0, so
+/// it stays in one piece exactly when these joins form a forest: a piece between two loops
+/// already joined (or both ends on one loop) closes a cycle and cuts the face.
+fn seam_cuts_face(crossings: &mut [(f64, usize)], north: bool, n_loops: usize) -> bool {
+    crossings.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let mut parent: Vec<usize> = (0..n_loops).collect();
+    fn root(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    let mut inside = north;
+    let mut previous: Option<usize> = None;
+    for &(_, l) in crossings.iter() {
+        if inside {
+            if let Some(p) = previous {
+                let (a, b) = (root(&mut parent, p), root(&mut parent, l));
+                if a == b {
+                    return true;
+                }
+                parent[a] = b;
+            }
+        }
+        inside = !inside;
+        previous = Some(l);
+    }
+    false
 }
 
 /// Smallest angle (radians along the arc) between a split and an arc end or another split.
@@ -249,4 +397,44 @@ pub(crate) fn seam_splits(b: &Brep, frames: &[Option<(V3, V3)>]) -> Vec<Vec<f64>
         s.dedup_by(|a, b| (*a - *b).abs() < SPLIT_GAP);
     }
     splits
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_piece_of_seam_with_both_ends_on_one_loop_cuts_the_face() {
+        // Seam enters loop 0 and leaves through loop 0: the N = 100 seed 2 case (the face
+        // holds the south pole; loop 0 crossed three times).
+        let mut c = vec![(0.97, 0), (-0.99, 0), (-0.98, 0)];
+        assert!(seam_cuts_face(&mut c, false, 1));
+    }
+
+    #[test]
+    fn pieces_joining_different_loops_in_a_tree_leave_the_face_whole() {
+        // Window 0 (north), hole 1 crossed twice, outer loop 2 once: pieces 0–1 and 1–2.
+        let mut c = vec![(-0.21, 1), (0.85, 0), (-0.92, 2), (-0.90, 1)];
+        assert!(!seam_cuts_face(&mut c, false, 3));
+    }
+
+    #[test]
+    fn a_slit_from_a_pole_on_the_face_does_not_cut_it() {
+        let mut c = vec![(0.3, 0)];
+        assert!(!seam_cuts_face(&mut c, true, 1));
+        // Two loops joined twice (0–1, then 1–0 again) close a cycle.
+        let mut c = vec![(0.8, 0), (0.5, 1), (0.2, 1), (-0.1, 0)];
+        assert!(seam_cuts_face(&mut c, false, 2));
+    }
+
+    #[test]
+    fn spread_axes_are_unit_and_distinct() {
+        let axes: Vec<V3> = (0..SPREAD_AXES).map(spread_axis).collect();
+        for (i, a) in axes.iter().enumerate() {
+            assert!((a.norm() - 1.0).abs() < 1e-12 && a.z > 0.0);
+            for b in &axes[i + 1..] {
+                assert!(a.dot(b) < 0.999, "{a} {b}");
+            }
+        }
+    }
 }
