@@ -21,7 +21,8 @@
 //! at the default size. occ mode classifies fragments by triangulated bounding boxes and turns
 //! the sphere primitives so no pole lies on a box edge. Fresh paper-default N = 100 REVs
 //! (`tests/geo_fresh_revs.rs`): step mode meshes seeds 1–4 and 6, not seed 5 (a 21 nm window:
-//! a 2e-4 rad wedge of solid gmsh cannot recover); occ mode is less robust (docs/geo.md).
+//! a 2e-4 rad wedge of solid gmsh cannot recover); occ mode meshes seeds 1, 2 and 6 only
+//! (docs/geo.md).
 //! See `docs/geo.md`.
 //!
 //! **Units.** Scene in metres; the model inside gmsh is in mm; the mesh gmsh writes is in
