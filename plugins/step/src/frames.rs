@@ -77,7 +77,7 @@ fn sphere_frame(b: &Brep, faces: &[usize], policy: Frames) -> (V3, V3) {
             .any(|(c, r, loops)| point_in_sphere_face(loops, c, *r, &(c + u * *r)))
     };
     // Candidate axes in order of preference: windows with both poles off the faces (the first,
-    // or by clearance), then windows with one pole off, then z.
+    // or by clearance), then windows with one pole off, then z and the spread axes.
     let mut both_off: Vec<(f64, V3)> = Vec::new();
     let mut one_off: Vec<V3> = Vec::new();
     for (c, r, loops) in &data {
