@@ -101,23 +101,24 @@ fn sphere_frame(b: &Brep, faces: &[usize], policy: Frames) -> (V3, V3) {
     }
     // Stable: ties keep face and loop order.
     both_off.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let axes: Vec<V3> = both_off
+    // (axis, its clearance when already known).
+    let axes: Vec<(V3, Option<f64>)> = both_off
         .into_iter()
-        .map(|(_, u)| u)
-        .chain(one_off)
+        .map(|(c, u)| (u, (policy == Frames::PoleClearance).then_some(c)))
+        .chain(one_off.into_iter().map(|u| (u, None)))
         .take(MAX_WINDOW_AXES)
-        .chain([V3::z()])
-        .chain((0..SPREAD_AXES).map(spread_axis))
+        .chain([(V3::z(), None)])
+        .chain((0..SPREAD_AXES).map(|k| (spread_axis(k), None)))
         .collect();
     let mut fallback: Option<(SeamCost, V3, V3)> = None;
-    for u in &axes {
+    for (u, known) in &axes {
         let (mut cost, x) = seam_direction(&data, u);
         // Only the `.geo` model asks for clearance: with it, OCC's volumes of PREFIX.step
         // drifted to 1.35e-6 of the N = 100 REV's box (3.9e-8 without).
-        cost.poles_too_close = usize::from(
-            policy == Frames::PoleClearance
-                && pole_clearance(&data, u).min(pole_clearance(&data, &-u)) < MIN_POLE_CLEARANCE,
-        );
+        if policy == Frames::PoleClearance {
+            let clearance = known.unwrap_or_else(|| pole_clearance(&data, u).min(pole_clearance(&data, &-u)));
+            cost.poles_too_close = usize::from(clearance < MIN_POLE_CLEARANCE);
+        }
         if cost == SeamCost::default() {
             return (*u, x);
         }
