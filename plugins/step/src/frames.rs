@@ -253,9 +253,10 @@ fn seam_direction(data: &SphereFaces, axis: &V3) -> (SeamCost, V3) {
         let x = x0 * t.cos() + y0 * t.sin();
         let mut cost = SeamCost::default();
         for ((c, r, loops), &(north, south)) in data.iter().zip(&poles) {
-            // (latitude sine, loop) of every crossing of this face's loops with the seam.
+            // (latitude, loop) of every crossing of this face's loops with the seam.
             let mut crossings: Vec<(f64, usize)> = Vec::new();
             let mut worst = 0;
+            let mut winds = false;
             for (l, lp) in loops.iter().enumerate() {
                 let before = crossings.len();
                 for h in lp {
@@ -267,19 +268,21 @@ fn seam_direction(data: &SphereFaces, axis: &V3) -> (SeamCost, V3) {
                         if (p - h.p0).norm().min((p - h.p1).norm()) < MIN_CROSSING_GAP * r {
                             cost.close_crossings += 1;
                         }
-                        crossings.push(((p - c).dot(axis) / r, l));
+                        crossings.push((((p - c).dot(axis) / r).clamp(-1.0, 1.0).asin(), l));
                     }
                 }
-                worst = worst.max(crossings.len() - before);
+                let n = crossings.len() - before;
+                worst = worst.max(n);
+                // An odd number of crossings: the loop winds around the axis.
+                winds |= n % 2 == 1;
             }
             cost.excess_crossings = cost.excess_crossings.max(worst.saturating_sub(2));
-            let mut lat: Vec<f64> = crossings
-                .iter()
-                .map(|&(z, _)| z.clamp(-1.0, 1.0).asin())
-                .collect();
-            lat.sort_by(f64::total_cmp);
-            cost.close_crossings += lat.windows(2).filter(|w| w[1] - w[0] < MIN_CROSSING_GAP).count();
-            let winds = (0..loops.len()).any(|l| crossings.iter().filter(|&&(_, m)| m == l).count() % 2 == 1);
+            // North to south, as `seam_cuts_face` walks them.
+            crossings.sort_by(|a, b| b.0.total_cmp(&a.0));
+            cost.close_crossings += crossings
+                .windows(2)
+                .filter(|w| w[0].0 - w[1].0 < MIN_CROSSING_GAP)
+                .count();
             if (north || south || winds) && seam_cuts_face(&mut crossings, north, loops.len()) {
                 cost.cut_faces += 1;
             }
@@ -294,7 +297,7 @@ fn seam_direction(data: &SphereFaces, axis: &V3) -> (SeamCost, V3) {
     best.unwrap_or((SeamCost::default(), x0))
 }
 
-/// Whether the seam cuts a face in two: `crossings` are (latitude sine, loop) of the seam's
+/// Whether the seam cuts a face in two: `crossings` are (latitude, loop) of the seam's
 /// crossings with the face's `n_loops` loops, `north` whether the face holds the north pole.
 ///
 /// Walking the seam from north to south, each piece inside the face joins the loops at its
