@@ -37,7 +37,7 @@ use foamexport_api::plugin::output_path;
 use foamexport_api::{
     CheckOutcome, ExportOptions, Exporter, OutputSet, PendingFile, PluginError, Reader, Scene,
 };
-use foamexport_step::{Body, Frames, Mode, Shift, StepOptions, Units};
+use foamexport_step::{Body, Mode, Shift, StepOptions, Units};
 use options::{GeoMode, GeoOptions, MeshUnit};
 use script::{geo_text, StepSource};
 use std::path::{Path, PathBuf};
@@ -99,7 +99,6 @@ impl Exporter for GeoExporter {
                     body: Body::Both,
                     mode: Mode::Brep,
                     shift: Shift::None,
-                    frames: Frames::PoleClearance,
                 };
                 // The geometry of the surface model is written by the STEP writer's code; its
                 // solid form is checked here (structure, exact volumes) before the model is used.

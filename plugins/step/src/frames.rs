@@ -13,24 +13,9 @@ use crate::nesting::stored_loops;
 use foamexport_brep::{Brep, Curve, Surface};
 use rayon::prelude::*;
 
-/// How the polar axis of each sphere's `SPHERICAL_SURFACE`s is chosen (see [`sphere_frame`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Frames {
-    /// The first window whose poles are both off the faces (default): OpenCASCADE's volumes
-    /// of the N = 100 REV within 3.9e-8 of the box.
-    #[default]
-    FirstWindow,
-    /// Of those windows, the one whose poles are farthest from every face: what gmsh's
-    /// surface mesher needs (it meshes in longitude–latitude space, singular at the poles; a
-    /// boundary 1.9° from a pole folded its triangles on the N = 100 REV). OpenCASCADE's own
-    /// volume integration is worse with these frames (1.6e-6 of that box), so only the `.geo`
-    /// exporter's surface model uses them.
-    PoleClearance,
-}
-
 /// One `(polar axis, reference direction)` per scene sphere, shared by all its periodic
 /// images: [`sphere_frame`] of the sphere's faces; `None` for spheres with no face.
-pub(crate) fn sphere_frames(b: &Brep, policy: Frames) -> Vec<Option<(V3, V3)>> {
+pub(crate) fn sphere_frames(b: &Brep) -> Vec<Option<(V3, V3)>> {
     let n = b.instances.iter().map(|i| i.sphere + 1).max().unwrap_or(0);
     let mut faces_of: Vec<Vec<usize>> = vec![Vec::new(); n];
     for (f, face) in b.faces.iter().enumerate() {
@@ -40,7 +25,7 @@ pub(crate) fn sphere_frames(b: &Brep, policy: Frames) -> Vec<Option<(V3, V3)>> {
     }
     faces_of
         .par_iter()
-        .map(|fs| (!fs.is_empty()).then(|| sphere_frame(b, fs, policy)))
+        .map(|fs| (!fs.is_empty()).then(|| sphere_frame(b, fs)))
         .collect()
 }
 
@@ -57,14 +42,20 @@ type SphereFaces = Vec<(V3, f64, Vec<Vec<HalfEdge>>)>;
 /// points and the two sides stay congruent, as gmsh's periodic meshing needs.
 ///
 /// Candidate axes, in order: towards the centres of windows (contact circles, whose caps are
-/// buried in the neighbours) whose antipodal pole is off every face too — in face and loop
-/// order for [`Frames::FirstWindow`], by decreasing [`pole_clearance`] (first on ties) for
-/// [`Frames::PoleClearance`] — then windows with one pole off (OCC closes the face at the
-/// other pole with a degenerated edge), then z, then [`SPREAD_AXES`] directions
-/// ([`spread_axis`]). The first axis whose [`seam_direction`] has zero [`SeamCost`] (and,
-/// for the `.geo` model, whose poles are [`MIN_POLE_CLEARANCE`] from every boundary arc)
-/// wins; if none does, the least costly. Deterministic.
-fn sphere_frame(b: &Brep, faces: &[usize], policy: Frames) -> (V3, V3) {
+/// buried in the neighbours) whose antipodal pole is off every face too, by decreasing
+/// [`pole_clearance`] (first on ties) — then windows with one pole off (OCC closes the face at
+/// the other pole with a degenerated edge), then z, then [`SPREAD_AXES`] directions
+/// ([`spread_axis`]). The first axis whose [`seam_direction`] has zero [`SeamCost`] and whose
+/// poles are [`MIN_POLE_CLEARANCE`] from every boundary arc wins; if none does, the least
+/// costly. Deterministic.
+///
+/// Why the clearance: both consumers work in longitude–latitude space, singular at the poles.
+/// gmsh's surface mesher folded its triangles where a boundary ran 1.9° from a pole (N = 100
+/// REV), and OpenCASCADE's approximate (u, v) curves of arcs that swing round a pole set its
+/// face areas, hence its volumes (fresh N = 400 REVs, seeds 1–3: 1.0e-6 … 3.4e-6 of the box
+/// with first-window axes and arcs of up to π; 3.2e-9 … 1.5e-8 with these axes and
+/// [`MAX_PIECE_SWEEP`]; 1.5e-7 … 2.2e-7 with first-window axes and that sweep).
+fn sphere_frame(b: &Brep, faces: &[usize]) -> (V3, V3) {
     let data: SphereFaces = faces
         .iter()
         .filter_map(|&f| match b.faces[f].surface {
@@ -89,10 +80,7 @@ fn sphere_frame(b: &Brep, faces: &[usize], policy: Frames) -> (V3, V3) {
             let u = if d.norm() > 1e-9 * r { d.normalize() } else { a.n };
             let (north, south) = (on_a_face(&u), on_a_face(&-u));
             if !north && !south {
-                let clearance = match policy {
-                    Frames::FirstWindow => 0.0,
-                    Frames::PoleClearance => pole_clearance(&data, &u).min(pole_clearance(&data, &-u)),
-                };
+                let clearance = pole_clearance(&data, &u).min(pole_clearance(&data, &-u));
                 both_off.push((clearance, u));
             } else if !north || !south {
                 one_off.push(if north { -u } else { u });
@@ -104,7 +92,7 @@ fn sphere_frame(b: &Brep, faces: &[usize], policy: Frames) -> (V3, V3) {
     // (axis, its clearance when already known).
     let axes: Vec<(V3, Option<f64>)> = both_off
         .into_iter()
-        .map(|(c, u)| (u, (policy == Frames::PoleClearance).then_some(c)))
+        .map(|(c, u)| (u, Some(c)))
         .chain(one_off.into_iter().map(|u| (u, None)))
         .take(MAX_WINDOW_AXES)
         .chain([(V3::z(), None)])
@@ -113,12 +101,8 @@ fn sphere_frame(b: &Brep, faces: &[usize], policy: Frames) -> (V3, V3) {
     let mut fallback: Option<(SeamCost, V3, V3)> = None;
     for (u, known) in &axes {
         let (mut cost, x) = seam_direction(&data, u);
-        // Only the `.geo` model asks for clearance: with it, OCC's volumes of PREFIX.step
-        // drifted to 1.35e-6 of the N = 100 REV's box (3.9e-8 without).
-        if policy == Frames::PoleClearance {
-            let clearance = known.unwrap_or_else(|| pole_clearance(&data, u).min(pole_clearance(&data, &-u)));
-            cost.poles_too_close = usize::from(clearance < MIN_POLE_CLEARANCE);
-        }
+        let clearance = known.unwrap_or_else(|| pole_clearance(&data, u).min(pole_clearance(&data, &-u)));
+        cost.poles_too_close = usize::from(clearance < MIN_POLE_CLEARANCE);
         if cost == SeamCost::default() {
             return (*u, x);
         }
@@ -358,14 +342,25 @@ fn seam_crossings(a: &Arc, p0: &V3, c: &V3, (z, x): (&V3, &V3)) -> Vec<f64> {
         .collect()
 }
 
-/// Per B-rep edge, the angles (from its start, about its stored normal) where it is split so
-/// that every seam of [`sphere_frames`] starts and ends at vertices.
+/// Longest piece, radians of its circle, that an arc is written as (so a full circle is at
+/// least four edges).
 ///
-/// Why: OCC's reader needs a vertex wherever a seam meets a face's boundary and splits the
-/// edge itself when there is none — in each copy of a box side differently, which breaks the
-/// congruence of the min and max sides that periodic meshing needs. Splitting every arc where
-/// it crosses the seam of a sphere it lies on leaves OCC nothing to split; the split points
-/// of a box-side circle and of its periodic partner are translates because the frames are.
+/// Why: OCC's reader approximates each edge's curve in a sphere's (u, v) space by a B-spline
+/// of about 25 poles whatever the edge's length, and integrates face areas and volumes over
+/// those curves. Arcs of up to π left its volumes of fresh N = 400 REVs 1e-6 … 3.4e-6 of the
+/// box off; pieces of at most π/2 bring that to 1.5e-8 or less (files about 30 % larger).
+pub(crate) const MAX_PIECE_SWEEP: f64 = std::f64::consts::FRAC_PI_2;
+
+/// Per B-rep edge, the angles (from its start, about its stored normal) where it is split so
+/// that every seam of [`sphere_frames`] starts and ends at vertices and no piece is longer
+/// than [`MAX_PIECE_SWEEP`].
+///
+/// Why the seams: OCC's reader needs a vertex wherever a seam meets a face's boundary and
+/// splits the edge itself when there is none — in each copy of a box side differently, which
+/// breaks the congruence of the min and max sides that periodic meshing needs. Splitting every
+/// arc where it crosses the seam of a sphere it lies on leaves OCC nothing to split; the split
+/// points of a box-side circle and of its periodic partner are translates because the frames
+/// are, and so are the even splits between them.
 pub(crate) fn seam_splits(b: &Brep, frames: &[Option<(V3, V3)>]) -> Vec<Vec<f64>> {
     let mut splits: Vec<Vec<f64>> = vec![Vec::new(); b.edges.len()];
     for face in &b.faces {
@@ -396,11 +391,30 @@ pub(crate) fn seam_splits(b: &Brep, frames: &[Option<(V3, V3)>]) -> Vec<Vec<f64>
             }
         }
     }
-    for s in &mut splits {
+    for (s, ed) in splits.iter_mut().zip(&b.edges) {
         s.sort_by(f64::total_cmp);
         s.dedup_by(|a, b| (*a - *b).abs() < SPLIT_GAP);
+        if let Curve::Arc { sweep, .. } = ed.curve {
+            *s = even_pieces(s, sweep, MAX_PIECE_SWEEP);
+        }
     }
     splits
+}
+
+/// `cuts` (sorted angles in (0, sweep)) with the fewest extra cuts, evenly spaced in each gap,
+/// that leave no piece longer than `max`.
+fn even_pieces(cuts: &[f64], sweep: f64, max: f64) -> Vec<f64> {
+    let mut out = Vec::with_capacity(cuts.len() + (sweep / max) as usize + 1);
+    let mut from = 0.0;
+    for &to in cuts.iter().chain([&sweep]) {
+        let gap = to - from;
+        let k = (gap / max).ceil().max(1.0) as usize;
+        out.extend((1..k).map(|i| from + gap * i as f64 / k as f64));
+        out.push(to);
+        from = to;
+    }
+    out.pop();
+    out
 }
 
 #[cfg(test)]
@@ -429,6 +443,28 @@ mod tests {
         // Two loops joined twice (0–1, then 1–0 again) close a cycle.
         let mut c = vec![(0.8, 0), (0.5, 1), (0.2, 1), (-0.1, 0)];
         assert!(seam_cuts_face(&mut c, false, 2));
+    }
+
+    #[test]
+    fn even_pieces_keep_the_cuts_and_bound_every_piece() {
+        let max = MAX_PIECE_SWEEP;
+        // A full circle: four quarters.
+        let full = even_pieces(&[], std::f64::consts::TAU, max);
+        assert_eq!(full.len(), 3);
+        // Short arcs are left alone; seam cuts are kept.
+        assert!(even_pieces(&[], 1.0, max).is_empty());
+        assert_eq!(even_pieces(&[0.4], 1.0, max), vec![0.4]);
+        let sweep = 5.0;
+        let cuts = [0.3, 4.9];
+        let out = even_pieces(&cuts, sweep, max);
+        assert!(cuts.iter().all(|c| out.contains(c)));
+        let ends: Vec<f64> = std::iter::once(0.0)
+            .chain(out.iter().copied())
+            .chain([sweep])
+            .collect();
+        assert!(ends.windows(2).all(|w| w[1] > w[0] && w[1] - w[0] <= max + 1e-15));
+        // Fewest cuts: the 4.6 rad gap needs ⌈4.6 / (π/2)⌉ = 3 pieces.
+        assert_eq!(out.len(), 2 + 2);
     }
 
     #[test]

@@ -19,7 +19,6 @@
 pub mod check;
 pub mod entities;
 mod frames;
-pub use frames::Frames;
 pub mod geom;
 pub mod nesting;
 pub mod parser;
@@ -99,9 +98,6 @@ pub struct StepOptions {
     pub mode: Mode,
     /// `shift-origin` = `auto` | `none` | `dx,dy,dz` (metres).
     pub shift: Shift,
-    /// Polar axes of the spherical surfaces: [`Frames::FirstWindow`] for STEP files (not a
-    /// user option); the `.geo` exporter asks for [`Frames::PoleClearance`].
-    pub frames: Frames,
 }
 
 impl StepOptions {
@@ -147,7 +143,6 @@ impl StepOptions {
             body,
             mode,
             shift,
-            frames: Frames::FirstWindow,
         })
     }
 }
@@ -242,7 +237,7 @@ pub fn step_text(scene: &Scene, o: &StepOptions, file_name: &str) -> Result<(Str
             let m =
                 foamexport_measure::measure(&sc).map_err(|e| PluginError::BadInput(format!("step: {e}")))?;
             let t2 = std::time::Instant::now();
-            let solids = writer::write_brep(&b, o.body, o.frames, &mut d)
+            let solids = writer::write_brep(&b, o.body, &mut d)
                 .map_err(|e| PluginError::CheckFailed(format!("step: {e}")))?;
             if std::env::var_os("STEP_TIMING").is_some() {
                 eprintln!(
@@ -285,8 +280,8 @@ pub fn faceset_text(
     let b = Brep::build(scene, &BrepOptions::default())
         .map_err(|e| PluginError::BadInput(format!("step: cannot build the exact B-rep: {e}")))?;
     let mut d = entities::Data::new(o.units.scale());
-    let (model, set) = writer::write_faceset(&b, o.frames, &mut d)
-        .map_err(|e| PluginError::CheckFailed(format!("step: {e}")))?;
+    let (model, set) =
+        writer::write_faceset(&b, &mut d).map_err(|e| PluginError::CheckFailed(format!("step: {e}")))?;
     let text = writer::finish_as(
         d,
         "MANIFOLD_SURFACE_SHAPE_REPRESENTATION",

@@ -2,8 +2,9 @@
 //! representation chain that OCC and gmsh need to find the shapes.
 //!
 //! Topology is shared wherever STEP allows it, so readers get one edge per B-rep edge:
-//! one `VERTEX_POINT` per vertex, one `EDGE_CURVE` per edge (a full circle is always two
-//! arcs: the B-rep splits it), one `EDGE_LOOP` per stored loop. A spherical patch is used by
+//! one `VERTEX_POINT` per vertex, one `EDGE_CURVE` per piece of a B-rep edge (an arc is cut
+//! at seams and into pieces of at most π/2, so a full circle is at least four:
+//! [`crate::frames::seam_splits`]), one `EDGE_LOOP` per stored loop. A spherical patch is used by
 //! F as stored (`same_sense .T.`, bounds `.T.`) and by S reversed (`same_sense .F.`, bounds
 //! `.F.` on the same loops), two `ADVANCED_FACE`s on one `SPHERICAL_SURFACE`. A region's
 //! components become one solid each: `MANIFOLD_SOLID_BREP` when it has no void,
@@ -11,7 +12,7 @@
 //! point out of the void, which is what OCC's reader reverses).
 
 use crate::entities::{logical, perpendicular, string, Data};
-use crate::frames::{seam_splits, sphere_frames, Frames};
+use crate::frames::{seam_splits, sphere_frames};
 use crate::geom::{v3, V3};
 use crate::nesting::assign_voids;
 use crate::{Body, Units};
@@ -145,8 +146,8 @@ struct BrepWriter<'a> {
 }
 
 impl<'a> BrepWriter<'a> {
-    fn new(b: &'a Brep, d: &'a mut Data, policy: Frames) -> Self {
-        let frames = sphere_frames(b, policy);
+    fn new(b: &'a Brep, d: &'a mut Data) -> Self {
+        let frames = sphere_frames(b);
         let splits = seam_splits(b, &frames);
         BrepWriter {
             b,
@@ -402,8 +403,8 @@ pub struct FaceSet {
 /// region) and each side curve twice; gmsh then matches periodic curves to the wrong copy and
 /// the fluid and solid meshes are not conformal. With one face set, gmsh builds each volume
 /// from the shared faces (`Surface Loop`, `Volume`) and meshes one conformal, periodic model.
-pub fn write_faceset(b: &Brep, frames: Frames, d: &mut Data) -> Result<(usize, FaceSet), String> {
-    let mut w = BrepWriter::new(b, d, frames);
+pub fn write_faceset(b: &Brep, d: &mut Data) -> Result<(usize, FaceSet), String> {
+    let mut w = BrepWriter::new(b, d);
     let mut list = String::new();
     for f in 0..b.faces.len() {
         let id = w.face(f, true);
@@ -438,8 +439,8 @@ pub fn write_faceset(b: &Brep, frames: Frames, d: &mut Data) -> Result<(usize, F
 }
 
 /// Write the bodies of `b` selected by `body`; returns the solid ids.
-pub fn write_brep(b: &Brep, body: Body, frames: Frames, d: &mut Data) -> Result<Vec<usize>, String> {
-    let mut w = BrepWriter::new(b, d, frames);
+pub fn write_brep(b: &Brep, body: Body, d: &mut Data) -> Result<Vec<usize>, String> {
+    let mut w = BrepWriter::new(b, d);
     let mut solids = Vec::new();
     if body != Body::Solid {
         solids.extend(w.region(&b.fluid, "fluid")?);

@@ -6,7 +6,8 @@ usage: occ_check.py FILE.step [--fluid V] [--solid V] [--spheres V] [--box V] [-
 Reads the file with STEPControl_Reader, fails on reader errors (fail messages in the
 transfer), checks every solid with BRepCheck_Analyzer, checks that every face lies on a
 Plane or a Sphere, and compares the summed volumes of the solids named fluid*/solid*/
-sphere*/box (volumes in m3; the file unit is converted) with the exact numbers given.
+sphere*/box (volumes in m3; the file unit is converted) with the exact numbers given,
+each to --rtol of its own exact volume.
 Prints one JSON line with the figures; exit 0 on success, 1 on failure.
 """
 import argparse
@@ -120,13 +121,13 @@ def main():
     other = {k: v for k, v in surf_types.items() if k not in ("Plane", "Sphere")}
     if other:
         problems.append(f"surface types other than Plane/Sphere: {other}")
-    # Errors are normalised by the box volume (fluid + solid), not by each body: OCC's
-    # volume of trimmed spherical faces integrates over its own approximated pcurves. With
-    # the adaptive integration (VOLUME_EPS) the SVPGen fixture's bodies are within 1.7e-7 /
-    # 7.3e-7 of their own volumes (2.8e-6 with the default rule), but random 30-sphere scenes
-    # still show 1.3e-6 of a body (3e-7 of the box): the per-body errors are printed too.
+    # Errors are relative to each body's own exact volume, as the issue asks. OCC integrates
+    # over (u, v) curves it approximates itself; since every arc is written in pieces of at
+    # most pi/2 (frames.rs, MAX_PIECE_SWEEP) its volumes of the CI scenes are within 8e-8 of
+    # each body (before: up to 1.4e-6 of a body, so the criterion had been relative to the
+    # box). The errors relative to the box are printed too.
     errs = {}
-    errs_body = {}
+    errs_box = {}
     box = None
     if a.fluid is not None and a.solid is not None:
         box = a.fluid + a.solid
@@ -135,14 +136,14 @@ def main():
     for k in ("fluid", "solid", "spheres", "box"):
         exact = getattr(a, k)
         if exact is not None:
-            ref = box if (box is not None and k in ("fluid", "solid")) else exact
-            e = abs(vols[k] - exact) / ref
+            e = abs(vols[k] - exact) / exact
             errs[k] = e
-            errs_body[k] = abs(vols[k] - exact) / exact
+            if box is not None:
+                errs_box[k] = abs(vols[k] - exact) / box
             if e > a.rtol:
                 problems.append(f"{k} volume {vols[k]:.12e} vs exact {exact:.12e} (rel {e:.2e})")
     out = {"ok": not problems, "roots": n_roots, "solids": n_solids, "invalid": n_invalid,
-           "faces": n_faces, "surface_types": surf_types, "volumes": vols, "rel_errors_of_box": errs, "rel_errors_of_body": errs_body,
+           "faces": n_faces, "surface_types": surf_types, "volumes": vols, "rel_errors_of_body": errs, "rel_errors_of_box": errs_box,
            "transfer_fails": n_fail, "transfer_warnings": n_warn, "problems": problems}
     print(json.dumps(out))
     return 0 if not problems else 1

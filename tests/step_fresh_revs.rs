@@ -1,0 +1,121 @@
+//! External acceptance of `PREFIX.step` on freshly generated paper-default REVs, not
+//! fixtures: `foamexport -n N --seed S --format step`, then OpenCASCADE
+//! (`plugins/step/tests/occ_check.py`: reader with no failures, every solid valid under
+//! `BRepCheck_Analyzer`, only Plane and Sphere faces, fluid and solid volumes within 1e-6 of
+//! their exact values) and gmsh (`gmsh_check.py`: imports through OCC and meshes every face).
+//!
+//! In CI: N = 400, seed 1 (about a minute, most of it OCC reading the file). For a sweep set
+//! `STEP_N` and `STEP_SEEDS` (comma-separated), e.g.
+//! `STEP_N=400 STEP_SEEDS=1,2,3,4,5 cargo test --release --test step_fresh_revs -- --nocapture`.
+//! Prints each check's JSON line. Without python3 with the OCP and gmsh modules it fails when
+//! `CI=true` and prints a skip line otherwise (`scripts/setup.sh` installs them).
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+fn have_python() -> bool {
+    let ok = Command::new("python3")
+        .args(["-c", "import OCP, gmsh"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    if !ok {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "CI=true but python3 with the OCP (cadquery-ocp) and gmsh modules is missing: run scripts/setup.sh"
+        );
+        println!("SKIP: python3 with OCP and gmsh not available (pip install cadquery-ocp gmsh)");
+    }
+    ok
+}
+
+/// Exact fluid and solid volumes (m³) that the export's own `step-volume` check compared with.
+fn exact_volumes(report: &Path) -> (f64, f64) {
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(report).unwrap()).unwrap();
+    let check = r["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "step-volume")
+        .expect("the report has the step-volume check");
+    let f = &check["figures"];
+    (
+        f["exact_fluid_volume"].as_f64().unwrap(),
+        f["exact_solid_volume"].as_f64().unwrap(),
+    )
+}
+
+/// Start one of the STEP plugin's check scripts.
+fn spawn(name: &str, args: &[String]) -> std::process::Child {
+    Command::new("python3")
+        .arg(common::root().join("plugins/step/tests").join(name))
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("python3 runs")
+}
+
+/// Wait for a check script; returns (passed, its last stdout line or its stderr).
+fn finish(child: std::process::Child) -> (bool, String) {
+    let out = child.wait_with_output().expect("python3 runs");
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let last = text.lines().last().unwrap_or("").to_string();
+    let detail = if last.is_empty() {
+        String::from_utf8_lossy(&out.stderr).to_string()
+    } else {
+        last
+    };
+    (out.status.success(), detail)
+}
+
+#[test]
+fn occ_and_gmsh_accept_fresh_revs() {
+    if !have_python() {
+        return;
+    }
+    let n = std::env::var("STEP_N").unwrap_or_else(|_| "400".into());
+    let seeds = std::env::var("STEP_SEEDS").unwrap_or_else(|_| "1".into());
+    let mut failures = Vec::new();
+    for seed in seeds.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let d = tempfile::tempdir().unwrap();
+        let prefix = d.path().join("foam");
+        let out = common::bin()
+            .args(["-n", &n, "--seed", seed, "--format", "step", "-q", "-o"])
+            .arg(&prefix)
+            .output()
+            .unwrap();
+        let label = format!("N = {n} seed {seed}");
+        if !out.status.success() {
+            failures.push(format!("{label}: export failed: {}", common::stderr(&out)));
+            continue;
+        }
+        let step = d.path().join("foam.step").display().to_string();
+        let (fluid, solid) = exact_volumes(&d.path().join("foam.report.json"));
+        let occ_args = [
+            step.clone(),
+            "--fluid".into(),
+            format!("{fluid:e}"),
+            "--solid".into(),
+            format!("{solid:e}"),
+        ];
+        // Surface mesh only: gmsh's 3D mesher leaves the fluid of these files empty at the
+        // script's coarse size, and at clmax = 0.3 mean radii it had used 10 GB after 9 min
+        // on N = 100 (docs/step.md). The `.geo` exporter meshes the same geometry in 3D with
+        // its size fields (plugins/geo/tests/external.rs).
+        let gmsh_args = [step, "--dim".into(), "2".into()];
+        // The two readers run side by side (one core each).
+        let running = [("occ_check.py", &occ_args[..]), ("gmsh_check.py", &gmsh_args[..])]
+            .map(|(name, args)| (name, spawn(name, args)));
+        for (name, child) in running {
+            let (ok, line) = finish(child);
+            println!("{label} {name}: {line}");
+            if !ok {
+                failures.push(format!("{label} {name}: {line}"));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
