@@ -253,6 +253,11 @@ pub struct RunArgs {
     /// default size).
     #[arg(long)]
     pub mesh_order: Option<String>,
+    /// .geo: windows (contact circles) smaller than this radius, metres, are opened to it by
+    /// growing the smaller sphere of the pair before the geometry is written (gmsh cannot mesh
+    /// a 40 nm window; the report lists every sphere grown). Default mesh size / 30; `0` off.
+    #[arg(long, value_parser = parse_spread)]
+    pub geo_min_window: Option<f64>,
     /// Also write PREFIX_stats.svg: four histograms of the sample — bubble diameter (µm; with
     /// the requested normal/lognormal law drawn over it as N·Δd·pdf when generated from one),
     /// contact overlap δ/R̄ (dimensionless, R̄ the pair's mean radius), coordination number
@@ -309,6 +314,9 @@ impl RunArgs {
         if let Some(h) = self.mesh_size {
             m.insert("mesh-size".to_string(), format!("{h:e}"));
         }
+        if let Some(w) = self.geo_min_window {
+            m.insert("geo-min-window".to_string(), format!("{w:e}"));
+        }
         if let Some(e) = self.max_edge {
             m.insert("max-edge".to_string(), format!("{e:e}"));
         }
@@ -345,7 +353,7 @@ pub fn parse_length(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
-/// Parse a length that may be zero (a standard deviation).
+/// Parse a length that may be zero (a standard deviation, a threshold that is off at 0).
 pub fn parse_spread(s: &str) -> Result<f64, String> {
     let zero = s
         .trim()

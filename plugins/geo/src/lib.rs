@@ -20,9 +20,9 @@
 //! for OpenFOAM's `gmshToFoam`) the inscribed interface's sag takes 1.9–2.7 % from the solid
 //! at the default size. occ mode classifies fragments by triangulated bounding boxes and turns
 //! the sphere primitives so no pole lies on a box edge. Fresh paper-default N = 100 REVs
-//! (`tests/geo_fresh_revs.rs`): step mode meshes seeds 1–4 and 6, not seed 5 (a 21 nm window:
-//! a 2e-4 rad wedge of solid gmsh cannot recover); occ mode meshes seeds 1, 2 and 6 only
-//! (docs/geo.md).
+//! (`tests/geo_fresh_revs.rs`): step mode meshes every seed tried (1–6, 14, 25, 35) since
+//! windows below `geo-min-window` are opened first ([`windows`]; seed 5 had one of 40 nm
+//! that gmsh could not mesh); occ mode meshes seeds 1, 2 and 6 only (docs/geo.md).
 //! See `docs/geo.md`.
 //!
 //! **Units.** Scene in metres; the model inside gmsh is in mm; the mesh gmsh writes is in
@@ -32,6 +32,7 @@ pub mod check;
 pub mod options;
 pub mod refine;
 pub mod script;
+pub mod windows;
 
 use foamexport_api::plugin::output_path;
 use foamexport_api::{
@@ -50,6 +51,50 @@ pub const MESH_REL_TOL: f64 = 0.01;
 
 /// The `.geo` exporter.
 pub struct GeoExporter;
+
+/// The report entry for opened windows: which spheres grew, by how much, and what that did
+/// to the exact fluid volume (m³, relative).
+fn windows_report(
+    original: &Scene,
+    opened_scene: &Scene,
+    opened: &[windows::Opened],
+    min_window: f64,
+    file: &Path,
+) -> Result<CheckOutcome, PluginError> {
+    let measure = |s: &Scene| {
+        foamexport_measure::measure(s)
+            .map(|m| m.union_volume)
+            .map_err(|e| PluginError::BadInput(format!("geo: {e}")))
+    };
+    let (before, after) = (measure(original)?, measure(opened_scene)?);
+    let max_growth = opened.iter().map(|g| g.growth).fold(0.0, f64::max);
+    let list: Vec<String> = opened
+        .iter()
+        .map(|g| {
+            format!(
+                "sphere {} +{:.3e} m (window with sphere {} was {:.3e} m)",
+                g.sphere, g.growth, g.other, g.window_before
+            )
+        })
+        .collect();
+    let mut figures = std::collections::BTreeMap::new();
+    figures.insert("windows_opened".into(), opened.len() as f64);
+    figures.insert("min_window_m".into(), min_window);
+    figures.insert("max_growth_m".into(), max_growth);
+    figures.insert("fluid_volume_rel_change".into(), (after - before) / before);
+    Ok(CheckOutcome {
+        name: "geo-windows".into(),
+        file: file.to_path_buf(),
+        passed: true,
+        figures,
+        message: format!(
+            "{} window(s) below {min_window:.3e} m opened by growing the smaller sphere (the .geo describes that scene; fluid volume {:+.2e} relative): {}",
+            opened.len(),
+            (after - before) / before,
+            list.join("; ")
+        ),
+    })
+}
 
 fn file_name(p: &Path) -> String {
     p.file_name()
@@ -77,6 +122,21 @@ impl Exporter for GeoExporter {
             .validate_for_export()
             .map_err(|e| PluginError::BadInput(format!("geo: {e}")))?;
         let o = GeoOptions::from_extra(&options.extra, scene)?;
+        // Windows too small to mesh are opened first (both modes): the script describes
+        // that scene, and every check compares with its exact volumes.
+        let (opened_scene, opened) = windows::open_small_windows(scene, o.min_window)?;
+        let windows_outcome = (!opened.is_empty())
+            .then(|| {
+                windows_report(
+                    scene,
+                    &opened_scene,
+                    &opened,
+                    o.min_window,
+                    &output_path(prefix, ".geo"),
+                )
+            })
+            .transpose()?;
+        let scene = &opened_scene;
         // Step mode moves the cell origin away from near-degeneracies like the STEP exporter
         // (`shift-origin`); the script then describes the shifted, periodically equal cell.
         let shifted;
@@ -88,7 +148,7 @@ impl Exporter for GeoExporter {
             _ => scene,
         };
         let target = output_path(prefix, ".geo");
-        let mut outcomes = Vec::new();
+        let mut outcomes: Vec<CheckOutcome> = windows_outcome.into_iter().collect();
         let mut pending = Vec::new();
         let source = match o.mode {
             GeoMode::Occ => None,

@@ -41,6 +41,10 @@ pub struct GeoOptions {
     /// default: straight tetrahedra within 1 % on the solid need ~5× the elements (measured in
     /// `docs/geo.md`), curved ones cost ~1.8× the meshing time of the same mesh.
     pub order: u8,
+    /// `geo-min-window`: windows (contact circles) of smaller radius, metres, are opened to it
+    /// before the geometry is written ([`crate::windows`]); default
+    /// [`crate::windows::MIN_WINDOW_FRACTION`] × `mesh_size`, `0` turns it off.
+    pub min_window: f64,
 }
 
 /// Default largest element size as a fraction of the mean radius.
@@ -80,12 +84,20 @@ impl GeoOptions {
             Some("1") => 1,
             Some(v) => return Err(bad("mesh-order", v, "1 or 2")),
         };
+        let min_window = match get("geo-min-window") {
+            None => crate::windows::MIN_WINDOW_FRACTION * mesh_size,
+            Some(v) => match v.parse::<f64>() {
+                Ok(w) if w.is_finite() && w >= 0.0 => w,
+                _ => return Err(bad("geo-min-window", &v, "a length in metres, 0 or more")),
+            },
+        };
         Ok(Self {
             mode,
             mesh_size,
             unit,
             check_mesh,
             order,
+            min_window,
         })
     }
 }

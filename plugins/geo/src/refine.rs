@@ -72,7 +72,7 @@ pub const SMALL_CIRCLE_FRACTION: f64 = 2.0 * MIN_SIZE_FRACTION / NECK_SIZE;
 ///
 /// Why: the near-tangent pair's [`ball`] has a constant size, floored at
 /// [`MIN_SIZE_FRACTION`]·h; around a window far smaller than that floor (a fresh N = 100 REV,
-/// seed 5, has one of radius 21 nm) gmsh joins the window's short segments to nodes a floor
+/// seed 5, has one of radius 40 nm) gmsh joins the window's short segments to nodes a floor
 /// size away, and the two spheres' long thin triangles cross ("Invalid boundary mesh
 /// (overlapping facets)"). Growing from the circle's own size leaves no such slivers and costs a
 /// few hundred triangles.

@@ -120,6 +120,7 @@ fn bad_options_are_bad_input_and_write_nothing() {
         ("check-mesh", "maybe"),
         ("units", "km"),
         ("mesh-order", "3"),
+        ("geo-min-window", "-1e-6"),
     ] {
         let d = tempfile::tempdir().unwrap();
         let mut o = ExportOptions::default();
@@ -133,6 +134,49 @@ fn bad_options_are_bad_input_and_write_nothing() {
             "{k}: {e}"
         );
         assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 0, "{k}");
+    }
+}
+
+/// A pair meeting in a 40 nm window (the fresh N = 100 seed 5 case): the export opens it to
+/// `geo-min-window` by growing the smaller sphere, says so in a `geo-windows` outcome, and the
+/// merged model's exact volumes (the `step-volume` check) are those of the grown scene.
+#[test]
+fn a_tiny_window_is_opened_and_reported() {
+    let mut scene = small_scene();
+    let (a, r1) = (scene.spheres[0].centre, scene.spheres[0].radius);
+    let r2 = 0.5 * r1;
+    // Overlap 1e-11 m along x: window radius ≈ sqrt(2 · r_eff · 1e-11) ≈ 40 nm … 60 nm.
+    let d = r1 + r2 - 1e-11;
+    let l = scene.periodic_box.edges[0];
+    let x = (a[0] + d - scene.periodic_box.origin[0]).rem_euclid(l) + scene.periodic_box.origin[0];
+    scene.spheres.push(foamexport_api::Sphere {
+        centre: [x, a[1], a[2]],
+        radius: r2,
+    });
+    for mode in ["step", "occ"] {
+        let dir = tempfile::tempdir().unwrap();
+        let mut o = ExportOptions::default();
+        o.extra.insert("geo-mode".into(), mode.into());
+        o.extra.insert("geo-min-window".into(), "2e-6".into());
+        let mut out = OutputSet::new();
+        let outcomes = GeoExporter
+            .export(&scene, &o, &dir.path().join("foam"), &mut out)
+            .unwrap_or_else(|e| panic!("{mode}: {e}"));
+        let w = outcomes
+            .iter()
+            .find(|c| c.name == "geo-windows")
+            .unwrap_or_else(|| panic!("{mode}: no geo-windows outcome"));
+        assert_eq!(w.figures["windows_opened"], 1.0, "{mode}: {}", w.message);
+        let growth = w.figures["max_growth_m"];
+        assert!(growth > 1e-9 && growth < 1e-7, "{mode}: growth {growth}");
+        assert!(
+            w.message.contains(&format!("sphere {}", scene.spheres.len() - 1)),
+            "{}",
+            w.message
+        );
+        if mode == "step" {
+            assert!(outcomes.iter().any(|c| c.name == "step-volume" && c.passed));
+        }
     }
 }
 
