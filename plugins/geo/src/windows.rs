@@ -54,17 +54,16 @@ fn radius_for_window(d: f64, r_other: f64, w: f64) -> f64 {
 fn image_distances(scene: &Scene, i: usize, j: usize) -> impl Iterator<Item = f64> + '_ {
     let (a, b) = (scene.spheres[i].centre, scene.spheres[j].centre);
     let l = scene.periodic_box.edges;
-    (0..27).filter_map(move |k| {
+    (0..27).map(move |k| {
         let off = [
             (k % 3) as f64 - 1.0,
             ((k / 3) % 3) as f64 - 1.0,
             (k / 9) as f64 - 1.0,
         ];
-        if i == j && off == [0.0; 3] {
-            return None;
-        }
-        let d2: f64 = (0..3).map(|t| (b[t] + off[t] * l[t] - a[t]).powi(2)).sum();
-        Some(d2.sqrt())
+        (0..3)
+            .map(|t| (b[t] + off[t] * l[t] - a[t]).powi(2))
+            .sum::<f64>()
+            .sqrt()
     })
 }
 
@@ -80,8 +79,10 @@ pub fn open_small_windows(scene: &Scene, min_window: f64) -> Result<(Scene, Vec<
     let n = out.spheres.len();
     for _ in 0..MAX_PASSES {
         let mut changed = false;
+        // Distinct pairs only: a sphere meeting its own image would need both "spheres"
+        // grown at once (boxes smaller than a bubble; not regularised).
         for i in 0..n {
-            for j in i..n {
+            for j in (i + 1)..n {
                 let ds: Vec<f64> = image_distances(&out, i, j).collect();
                 for d in ds {
                     let (ri, rj) = (out.spheres[i].radius, out.spheres[j].radius);
