@@ -49,24 +49,6 @@ fn radius_for_window(d: f64, r_other: f64, w: f64) -> f64 {
     ((d - c) * (d - c) + w * w).sqrt()
 }
 
-/// Centre distances between sphere `i` and the periodic images of sphere `j` (all 27 image
-/// offsets: a small box can hold several contacts of one pair), metres.
-fn image_distances(scene: &Scene, i: usize, j: usize) -> impl Iterator<Item = f64> + '_ {
-    let (a, b) = (scene.spheres[i].centre, scene.spheres[j].centre);
-    let l = scene.periodic_box.edges;
-    (0..27).map(move |k| {
-        let off = [
-            (k % 3) as f64 - 1.0,
-            ((k / 3) % 3) as f64 - 1.0,
-            (k / 9) as f64 - 1.0,
-        ];
-        (0..3)
-            .map(|t| (b[t] + off[t] * l[t] - a[t]).powi(2))
-            .sum::<f64>()
-            .sqrt()
-    })
-}
-
 /// `scene` with every window of radius below `min_window` (metres) opened to `min_window` by
 /// growing the smaller sphere of its pair, and the list of spheres grown. `min_window = 0`
 /// returns the scene unchanged. Deterministic (pairs in index order).
@@ -76,38 +58,37 @@ pub fn open_small_windows(scene: &Scene, min_window: f64) -> Result<(Scene, Vec<
     if min_window <= 0.0 {
         return Ok((out, opened));
     }
-    let n = out.spheres.len();
     for _ in 0..MAX_PASSES {
+        // The overlapping pairs come from the exact measures' periodic cell grid (each
+        // unordered pair and image once, sorted), so a pass costs one `measure`, not N².
+        let contacts = foamexport_measure::measure(&out)
+            .map_err(|e| PluginError::BadInput(format!("geo: {e}")))?
+            .contacts;
         let mut changed = false;
-        // Distinct pairs only: a sphere meeting its own image would need both "spheres"
-        // grown at once (boxes smaller than a bubble; not regularised).
-        for i in 0..n {
-            for j in (i + 1)..n {
-                let ds: Vec<f64> = image_distances(&out, i, j).collect();
-                for d in ds {
-                    let (ri, rj) = (out.spheres[i].radius, out.spheres[j].radius);
-                    let Some(w) = window_radius(d, ri, rj) else {
-                        continue;
-                    };
-                    if w >= min_window || min_window >= ri.min(rj) {
-                        continue;
-                    }
-                    let (k, o) = if ri <= rj { (i, j) } else { (j, i) };
-                    let r_new = radius_for_window(d, out.spheres[o].radius, min_window);
-                    let growth = r_new - out.spheres[k].radius;
-                    if growth <= 0.0 {
-                        continue;
-                    }
-                    out.spheres[k].radius = r_new;
-                    opened.push(Opened {
-                        sphere: k,
-                        other: o,
-                        window_before: w,
-                        growth,
-                    });
-                    changed = true;
-                }
+        // Distinct spheres only: a sphere meeting its own image would need both copies grown
+        // at once (boxes smaller than a bubble; not regularised).
+        for c in contacts.iter().filter(|c| c.i != c.j) {
+            let (ri, rj) = (out.spheres[c.i].radius, out.spheres[c.j].radius);
+            let Some(w) = window_radius(c.distance, ri, rj) else {
+                continue;
+            };
+            if w >= min_window || min_window >= ri.min(rj) {
+                continue;
             }
+            let (k, o) = if ri <= rj { (c.i, c.j) } else { (c.j, c.i) };
+            let r_new = radius_for_window(c.distance, out.spheres[o].radius, min_window);
+            let growth = r_new - out.spheres[k].radius;
+            if growth <= 0.0 {
+                continue;
+            }
+            out.spheres[k].radius = r_new;
+            opened.push(Opened {
+                sphere: k,
+                other: o,
+                window_before: w,
+                growth,
+            });
+            changed = true;
         }
         if !changed {
             return Ok((out, opened));
