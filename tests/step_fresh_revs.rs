@@ -4,9 +4,14 @@
 //! `BRepCheck_Analyzer`, only Plane and Sphere faces, fluid and solid volumes within 1e-6 of
 //! their exact values) and gmsh (`gmsh_check.py`: imports through OCC and meshes every face).
 //!
-//! In CI: N = 400, seed 1 (about a minute, most of it OCC reading the file). For a sweep set
-//! `STEP_N` and `STEP_SEEDS` (comma-separated), e.g.
+//! In CI: N = 400, seed 1 (about two minutes, most of it OCC reading the file). For a sweep
+//! set `STEP_N` and `STEP_SEEDS` (comma-separated), e.g.
 //! `STEP_N=400 STEP_SEEDS=1,2,3,4,5 cargo test --release --test step_fresh_revs -- --nocapture`.
+//!
+//! gmsh's 3D mesh of `PREFIX.step` itself: a fresh N = 100 REV (seed 1; `STEP_MESH_N`,
+//! `STEP_MESH_SEEDS`) exported as `step,geo`, then `gmsh_check.py --dim 3 --sizes-from
+//! PREFIX.geo`: the STEP file's 13 solids meshed with the `.geo` script's mesh sizes (its neck
+//! refinements; about two minutes), every volume must get tetrahedra.
 //! Prints each check's JSON line. Without python3 with the OCP and gmsh modules it fails when
 //! `CI=true` and prints a skip line otherwise (`scripts/setup.sh` installs them).
 
@@ -101,10 +106,8 @@ fn occ_and_gmsh_accept_fresh_revs() {
             "--solid".into(),
             format!("{solid:e}"),
         ];
-        // Surface mesh only: gmsh's 3D mesher leaves the fluid of these files empty at the
-        // script's coarse size, and at clmax = 0.3 mean radii it had used 10 GB after 9 min
-        // on N = 100 (docs/step.md). The `.geo` exporter meshes the same geometry in 3D with
-        // its size fields (plugins/geo/tests/external.rs).
+        // Surface mesh here: gmsh's 3D mesher leaves the fluid of these files empty at the
+        // script's coarse size (docs/step.md); the 3D test below uses the `.geo` sizes.
         let gmsh_args = [step, "--dim".into(), "2".into()];
         // The two readers run side by side (one core each).
         let running = [("occ_check.py", &occ_args[..]), ("gmsh_check.py", &gmsh_args[..])]
@@ -115,6 +118,45 @@ fn occ_and_gmsh_accept_fresh_revs() {
             if !ok {
                 failures.push(format!("{label} {name}: {line}"));
             }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// gmsh meshes every solid of a fresh REV's `PREFIX.step` in 3D, sized by the `.geo` script
+/// foamexport writes for the same scene.
+#[test]
+fn gmsh_meshes_fresh_rev_step_files_in_3d_with_the_geo_sizes() {
+    if !have_python() {
+        return;
+    }
+    let n = std::env::var("STEP_MESH_N").unwrap_or_else(|_| "100".into());
+    let seeds = std::env::var("STEP_MESH_SEEDS").unwrap_or_else(|_| "1".into());
+    let mut failures = Vec::new();
+    for seed in seeds.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let d = tempfile::tempdir().unwrap();
+        let prefix = d.path().join("foam");
+        let out = common::bin()
+            .args(["-n", &n, "--seed", seed, "--format", "step,geo", "-q", "-o"])
+            .arg(&prefix)
+            .output()
+            .unwrap();
+        let label = format!("N = {n} seed {seed}");
+        if !out.status.success() {
+            failures.push(format!("{label}: export failed: {}", common::stderr(&out)));
+            continue;
+        }
+        let args = [
+            d.path().join("foam.step").display().to_string(),
+            "--dim".into(),
+            "3".into(),
+            "--sizes-from".into(),
+            d.path().join("foam.geo").display().to_string(),
+        ];
+        let (ok, line) = finish(spawn("gmsh_check.py", &args));
+        println!("{label} gmsh_check.py --dim 3: {line}");
+        if !ok {
+            failures.push(format!("{label}: {line}"));
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));

@@ -1,11 +1,17 @@
 #!/usr/bin/env python3
 """External acceptance of a foamexport STEP file with gmsh (pip wheel `gmsh`).
 
-usage: gmsh_check.py FILE.step [--clmax L] [--volumes N] [--dim 3|2]
+usage: gmsh_check.py FILE.step [--clmax L] [--volumes N] [--dim 3|2] [--sizes-from X.geo]
 
 Imports the file through gmsh's OpenCASCADE kernel (no Boolean is done), generates a coarse
 3D mesh (-clmax large, in the file's length unit) and checks that every volume got
 tetrahedra. Prints one JSON line; exit 0 on success, 1 on failure.
+
+--sizes-from takes the mesh sizes instead from a foamexport `.geo` script written for the same
+scene (its `Mesh.MeshSize*` options, `Field[...]` balls at the necks and `Background Field`,
+all in mm): the model is then imported in mm and meshed with straight elements. Why: at a
+coarse uniform size gmsh's 3D mesher leaves a REV's fluid empty; with the neck refinements it
+meshes every volume.
 """
 import argparse
 import json
@@ -20,6 +26,7 @@ def main():
     ap.add_argument("--clmax", type=float, default=1e22)
     ap.add_argument("--volumes", type=int)
     ap.add_argument("--dim", type=int, default=3)
+    ap.add_argument("--sizes-from")
     a = ap.parse_args()
     gmsh.initialize(readConfigFiles=False)
     gmsh.option.setNumber("General.Terminal", 0)
@@ -29,8 +36,23 @@ def main():
     gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 12)
     problems = []
     try:
-        gmsh.model.occ.importShapes(a.file)
-        gmsh.model.occ.synchronize()
+        if a.sizes_from:
+            import os
+            import tempfile
+            with open(a.sizes_from, encoding="utf-8") as fh:
+                sizes = [l for l in fh.read().splitlines()
+                         if l.startswith(("Field[", "Background Field", "Mesh.MeshSize"))]
+            driver = ['SetFactory("OpenCASCADE");', 'Geometry.OCCTargetUnit = "MM";',
+                      'Merge "%s";' % os.path.abspath(a.file).replace("\\", "/")] + sizes
+            with tempfile.NamedTemporaryFile("w", suffix=".geo", delete=False) as fh:
+                fh.write("\n".join(driver) + "\n")
+            try:
+                gmsh.open(fh.name)
+            finally:
+                os.unlink(fh.name)
+        else:
+            gmsh.model.occ.importShapes(a.file)
+            gmsh.model.occ.synchronize()
         vols = gmsh.model.getEntities(3)
         gmsh.model.mesh.generate(a.dim)
         tets = {}
