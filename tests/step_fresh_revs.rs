@@ -76,29 +76,60 @@ fn finish(child: std::process::Child) -> (bool, String) {
     (out.status.success(), detail)
 }
 
+/// For each seed of `$seeds_var` (default 1), export a fresh REV of `$n_var` (default
+/// `n_default`) bubbles in `formats` to `DIR/foam.*` and run `check(label, DIR)`, which returns
+/// its failures; panics with all of them at the end.
+fn on_fresh_revs(
+    (n_var, n_default): (&str, &str),
+    seeds_var: &str,
+    formats: &str,
+    mut check: impl FnMut(&str, &Path) -> Vec<String>,
+) {
+    let n = std::env::var(n_var).unwrap_or_else(|_| n_default.into());
+    let seeds = std::env::var(seeds_var).unwrap_or_else(|_| "1".into());
+    let mut failures = Vec::new();
+    for seed in seeds.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let d = tempfile::tempdir().unwrap();
+        let out = common::bin()
+            .args(["-n", &n, "--seed", seed, "--format", formats, "-q", "-o"])
+            .arg(d.path().join("foam"))
+            .output()
+            .unwrap();
+        let label = format!("N = {n} seed {seed}");
+        if out.status.success() {
+            failures.extend(check(&label, d.path()));
+        } else {
+            failures.push(format!("{label}: export failed: {}", common::stderr(&out)));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Run check scripts side by side (one core each); the failures, each line printed.
+fn run_checks(label: &str, checks: &[(&str, &[String])]) -> Vec<String> {
+    let running: Vec<_> = checks
+        .iter()
+        .map(|&(name, args)| (name, spawn(name, args)))
+        .collect();
+    let mut failures = Vec::new();
+    for (name, child) in running {
+        let (ok, line) = finish(child);
+        println!("{label} {name}: {line}");
+        if !ok {
+            failures.push(format!("{label} {name}: {line}"));
+        }
+    }
+    failures
+}
+
 #[test]
 fn occ_and_gmsh_accept_fresh_revs() {
     if !have_python() {
         return;
     }
-    let n = std::env::var("STEP_N").unwrap_or_else(|_| "400".into());
-    let seeds = std::env::var("STEP_SEEDS").unwrap_or_else(|_| "1".into());
-    let mut failures = Vec::new();
-    for seed in seeds.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let d = tempfile::tempdir().unwrap();
-        let prefix = d.path().join("foam");
-        let out = common::bin()
-            .args(["-n", &n, "--seed", seed, "--format", "step", "-q", "-o"])
-            .arg(&prefix)
-            .output()
-            .unwrap();
-        let label = format!("N = {n} seed {seed}");
-        if !out.status.success() {
-            failures.push(format!("{label}: export failed: {}", common::stderr(&out)));
-            continue;
-        }
-        let step = d.path().join("foam.step").display().to_string();
-        let (fluid, solid) = exact_volumes(&d.path().join("foam.report.json"));
+    on_fresh_revs(("STEP_N", "400"), "STEP_SEEDS", "step", |label, dir| {
+        let step = dir.join("foam.step").display().to_string();
+        let (fluid, solid) = exact_volumes(&dir.join("foam.report.json"));
         let occ_args = [
             step.clone(),
             "--fluid".into(),
@@ -109,18 +140,11 @@ fn occ_and_gmsh_accept_fresh_revs() {
         // Surface mesh here: gmsh's 3D mesher leaves the fluid of these files empty at the
         // script's coarse size (docs/step.md); the 3D test below uses the `.geo` sizes.
         let gmsh_args = [step, "--dim".into(), "2".into()];
-        // The two readers run side by side (one core each).
-        let running = [("occ_check.py", &occ_args[..]), ("gmsh_check.py", &gmsh_args[..])]
-            .map(|(name, args)| (name, spawn(name, args)));
-        for (name, child) in running {
-            let (ok, line) = finish(child);
-            println!("{label} {name}: {line}");
-            if !ok {
-                failures.push(format!("{label} {name}: {line}"));
-            }
-        }
-    }
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
+        run_checks(
+            label,
+            &[("occ_check.py", &occ_args), ("gmsh_check.py", &gmsh_args)],
+        )
+    });
 }
 
 /// gmsh meshes every solid of a fresh REV's `PREFIX.step` in 3D, sized by the `.geo` script
@@ -130,34 +154,19 @@ fn gmsh_meshes_fresh_rev_step_files_in_3d_with_the_geo_sizes() {
     if !have_python() {
         return;
     }
-    let n = std::env::var("STEP_MESH_N").unwrap_or_else(|_| "100".into());
-    let seeds = std::env::var("STEP_MESH_SEEDS").unwrap_or_else(|_| "1".into());
-    let mut failures = Vec::new();
-    for seed in seeds.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let d = tempfile::tempdir().unwrap();
-        let prefix = d.path().join("foam");
-        let out = common::bin()
-            .args(["-n", &n, "--seed", seed, "--format", "step,geo", "-q", "-o"])
-            .arg(&prefix)
-            .output()
-            .unwrap();
-        let label = format!("N = {n} seed {seed}");
-        if !out.status.success() {
-            failures.push(format!("{label}: export failed: {}", common::stderr(&out)));
-            continue;
-        }
-        let args = [
-            d.path().join("foam.step").display().to_string(),
-            "--dim".into(),
-            "3".into(),
-            "--sizes-from".into(),
-            d.path().join("foam.geo").display().to_string(),
-        ];
-        let (ok, line) = finish(spawn("gmsh_check.py", &args));
-        println!("{label} gmsh_check.py --dim 3: {line}");
-        if !ok {
-            failures.push(format!("{label}: {line}"));
-        }
-    }
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    on_fresh_revs(
+        ("STEP_MESH_N", "100"),
+        "STEP_MESH_SEEDS",
+        "step,geo",
+        |label, dir| {
+            let args = [
+                dir.join("foam.step").display().to_string(),
+                "--dim".into(),
+                "3".into(),
+                "--sizes-from".into(),
+                dir.join("foam.geo").display().to_string(),
+            ];
+            run_checks(label, &[("gmsh_check.py", &args)])
+        },
+    );
 }
