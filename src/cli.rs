@@ -258,6 +258,12 @@ pub struct RunArgs {
     /// a 40 nm window; the report lists every sphere grown). Default mesh size / 30; `0` off.
     #[arg(long, value_parser = parse_spread)]
     pub geo_min_window: Option<f64>,
+    /// STEP: windows (contact circles) smaller than this radius, metres, are opened to it by
+    /// growing the smaller sphere of the pair before the file is written (meshers and CAD
+    /// kernels cannot resolve a 40 nm window between 150 µm bubbles; the report lists every
+    /// sphere grown). Default 0.01 × the mean radius; `0` writes the exact B-rep as given.
+    #[arg(long, value_parser = parse_spread)]
+    pub step_min_window: Option<f64>,
     /// Also write PREFIX_stats.svg: four histograms of the sample — bubble diameter (µm; with
     /// the requested normal/lognormal law drawn over it as N·Δd·pdf when generated from one),
     /// contact overlap δ/R̄ (dimensionless, R̄ the pair's mean radius), coordination number
@@ -316,6 +322,9 @@ impl RunArgs {
         }
         if let Some(w) = self.geo_min_window {
             m.insert("geo-min-window".to_string(), format!("{w:e}"));
+        }
+        if let Some(w) = self.step_min_window {
+            m.insert("step-min-window".to_string(), format!("{w:e}"));
         }
         if let Some(e) = self.max_edge {
             m.insert("max-edge".to_string(), format!("{e:e}"));

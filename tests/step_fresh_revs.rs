@@ -8,9 +8,9 @@
 //! set `STEP_N` and `STEP_SEEDS` (comma-separated), e.g.
 //! `STEP_N=400 STEP_SEEDS=1,2,3,4,5 cargo test --release --test step_fresh_revs -- --nocapture`.
 //!
-//! gmsh's 3D mesh of `PREFIX.step` itself: a fresh N = 100 REV (seed 1; `STEP_MESH_N`,
+//! gmsh's 3D mesh of `PREFIX.step` itself: a fresh N = 100 REV (seed 5; `STEP_MESH_N`,
 //! `STEP_MESH_SEEDS`) exported as `step,geo`, then `gmsh_check.py --dim 3 --sizes-from
-//! PREFIX.geo`: the STEP file's 13 solids meshed with the `.geo` script's mesh sizes (its neck
+//! PREFIX.geo`: the STEP file's solids meshed with the `.geo` script's mesh sizes (its neck
 //! refinements; about two minutes), every volume must get tetrahedra.
 //! Prints each check's JSON line. Without python3 with the OCP and gmsh modules it fails when
 //! `CI=true` and prints a skip line otherwise (`scripts/setup.sh` installs them).
@@ -81,12 +81,12 @@ fn finish(child: std::process::Child) -> (bool, String) {
 /// its failures; panics with all of them at the end.
 fn on_fresh_revs(
     (n_var, n_default): (&str, &str),
-    seeds_var: &str,
+    (seeds_var, seeds_default): (&str, &str),
     formats: &str,
     mut check: impl FnMut(&str, &Path) -> Vec<String>,
 ) {
     let n = std::env::var(n_var).unwrap_or_else(|_| n_default.into());
-    let seeds = std::env::var(seeds_var).unwrap_or_else(|_| "1".into());
+    let seeds = std::env::var(seeds_var).unwrap_or_else(|_| seeds_default.into());
     let mut failures = Vec::new();
     for seed in seeds.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let d = tempfile::tempdir().unwrap();
@@ -127,7 +127,7 @@ fn occ_and_gmsh_accept_fresh_revs() {
     if !have_python() {
         return;
     }
-    on_fresh_revs(("STEP_N", "400"), "STEP_SEEDS", "step", |label, dir| {
+    on_fresh_revs(("STEP_N", "400"), ("STEP_SEEDS", "1"), "step", |label, dir| {
         let step = dir.join("foam.step").display().to_string();
         let (fluid, solid) = exact_volumes(&dir.join("foam.report.json"));
         let occ_args = [
@@ -148,7 +148,9 @@ fn occ_and_gmsh_accept_fresh_revs() {
 }
 
 /// gmsh meshes every solid of a fresh REV's `PREFIX.step` in 3D, sized by the `.geo` script
-/// foamexport writes for the same scene.
+/// foamexport writes for the same scene. Seed 5 by default: its 40 nm window (opened to 2 µm
+/// by the exporter, `step-windows`) stopped gmsh with "overlapping facets" while PREFIX.step
+/// was the exact B-rep of the scene as generated.
 #[test]
 fn gmsh_meshes_fresh_rev_step_files_in_3d_with_the_geo_sizes() {
     if !have_python() {
@@ -156,7 +158,7 @@ fn gmsh_meshes_fresh_rev_step_files_in_3d_with_the_geo_sizes() {
     }
     on_fresh_revs(
         ("STEP_MESH_N", "100"),
-        "STEP_MESH_SEEDS",
+        ("STEP_MESH_SEEDS", "5"),
         "step,geo",
         |label, dir| {
             let args = [

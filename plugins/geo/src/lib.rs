@@ -21,7 +21,7 @@
 //! at the default size. occ mode classifies fragments by triangulated bounding boxes and turns
 //! the sphere primitives so no pole lies on a box edge. Fresh paper-default N = 100 REVs
 //! (`tests/geo_fresh_revs.rs`): step mode meshes every seed tried (1–6, 14, 25, 35) since
-//! windows below `geo-min-window` are opened first ([`windows`]; seed 5 had one of 40 nm
+//! windows below `geo-min-window` are opened first ([`foamexport_step::windows`]; seed 5 had one of 40 nm
 //! that gmsh could not mesh); occ mode meshes seeds 1, 2 and 6 only (docs/geo.md).
 //! See `docs/geo.md`.
 //!
@@ -29,18 +29,18 @@
 //! metres (`Mesh.ScalingFactor`), or mm with `units=mm`.
 
 pub mod check;
+pub mod occ_frames;
 pub mod options;
 pub mod refine;
 pub mod script;
-pub mod windows;
 
 use foamexport_api::plugin::output_path;
 use foamexport_api::{
     CheckOutcome, ExportOptions, Exporter, OutputSet, PendingFile, PluginError, Reader, Scene,
 };
-use foamexport_step::{Body, Mode, Shift, StepOptions, Units};
+use foamexport_step::{windows, Body, Mode, Shift, StepOptions, Units};
 use options::{GeoMode, GeoOptions, MeshUnit};
-use script::{geo_text, StepSource};
+use script::{geo_text, Geometry, StepSource};
 use std::path::{Path, PathBuf};
 
 /// Suffix of the STEP file the step-mode script merges.
@@ -51,50 +51,6 @@ pub const MESH_REL_TOL: f64 = 0.01;
 
 /// The `.geo` exporter.
 pub struct GeoExporter;
-
-/// The report entry for opened windows: which spheres grew, by how much, and what that did
-/// to the exact fluid volume (m³, relative).
-fn windows_report(
-    original: &Scene,
-    opened_scene: &Scene,
-    opened: &[windows::Opened],
-    min_window: f64,
-    file: &Path,
-) -> Result<CheckOutcome, PluginError> {
-    let measure = |s: &Scene| {
-        foamexport_measure::measure(s)
-            .map(|m| m.union_volume)
-            .map_err(|e| PluginError::BadInput(format!("geo: {e}")))
-    };
-    let (before, after) = (measure(original)?, measure(opened_scene)?);
-    let max_growth = opened.iter().map(|g| g.growth).fold(0.0, f64::max);
-    let list: Vec<String> = opened
-        .iter()
-        .map(|g| {
-            format!(
-                "sphere {} +{:.3e} m (window with sphere {} was {:.3e} m)",
-                g.sphere, g.growth, g.other, g.window_before
-            )
-        })
-        .collect();
-    let mut figures = std::collections::BTreeMap::new();
-    figures.insert("windows_opened".into(), opened.len() as f64);
-    figures.insert("min_window_m".into(), min_window);
-    figures.insert("max_growth_m".into(), max_growth);
-    figures.insert("fluid_volume_rel_change".into(), (after - before) / before);
-    Ok(CheckOutcome {
-        name: "geo-windows".into(),
-        file: file.to_path_buf(),
-        passed: true,
-        figures,
-        message: format!(
-            "{} window(s) below {min_window:.3e} m opened by growing the smaller sphere (the .geo describes that scene; fluid volume {:+.2e} relative): {}",
-            opened.len(),
-            (after - before) / before,
-            list.join("; ")
-        ),
-    })
-}
 
 fn file_name(p: &Path) -> String {
     p.file_name()
@@ -127,7 +83,9 @@ impl Exporter for GeoExporter {
         let (opened_scene, opened) = windows::open_small_windows(scene, o.min_window)?;
         let windows_outcome = (!opened.is_empty())
             .then(|| {
-                windows_report(
+                windows::windows_report(
+                    "geo-windows",
+                    "the .geo",
                     scene,
                     &opened_scene,
                     &opened,
@@ -150,8 +108,8 @@ impl Exporter for GeoExporter {
         let target = output_path(prefix, ".geo");
         let mut outcomes: Vec<CheckOutcome> = windows_outcome.into_iter().collect();
         let mut pending = Vec::new();
-        let source = match o.mode {
-            GeoMode::Occ => None,
+        let geometry = match o.mode {
+            GeoMode::Occ => Geometry::Occ(occ_frames::sphere_turns(scene)?),
             GeoMode::Step => {
                 let step_path = output_path(prefix, STEP_SUFFIX);
                 let so = StepOptions {
@@ -159,6 +117,8 @@ impl Exporter for GeoExporter {
                     body: Body::Both,
                     mode: Mode::Brep,
                     shift: Shift::None,
+                    // Already opened above, to the script's own minimum.
+                    min_window: Some(0.0),
                 };
                 // The geometry of the surface model is written by the STEP writer's code; its
                 // solid form is checked here (structure, exact volumes) before the model is used.
@@ -176,13 +136,13 @@ impl Exporter for GeoExporter {
                 let (text, faces) = foamexport_step::faceset_text(scene, &so, &file_name(&step_path))?;
                 let p = PendingFile::write_with(&step_path, |w| w.write_all(text.as_bytes()))?;
                 pending.push(p);
-                Some(StepSource {
+                Geometry::Step(StepSource {
                     file: file_name(&step_path),
                     faces,
                 })
             }
         };
-        let text = geo_text(scene, &o, source.as_ref());
+        let text = geo_text(scene, &o, &geometry);
         let p = PendingFile::write_with(&target, |w| w.write_all(text.as_bytes()))?;
         // The script check resolves merged files next to the script: check against the
         // temporary names, then report the final names.

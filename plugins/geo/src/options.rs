@@ -43,12 +43,16 @@ pub struct GeoOptions {
     pub order: u8,
     /// `geo-min-window`: windows (contact circles) of smaller radius, metres, are opened to it
     /// before the geometry is written ([`crate::windows`]); default
-    /// [`crate::windows::MIN_WINDOW_FRACTION`] × `mesh_size`, `0` turns it off.
+    /// [`MIN_WINDOW_FRACTION`] × `mesh_size`, `0` turns it off.
     pub min_window: f64,
 }
 
 /// Default largest element size as a fraction of the mean radius.
 pub const DEFAULT_SIZE_PER_RADIUS: f64 = 0.3;
+
+/// Default smallest window radius (`geo-min-window`), as a fraction of the mesh size: 2 µm at
+/// the default size of the paper's foam (h = 0.3 × 200 µm), the STEP exporter's default too.
+pub const MIN_WINDOW_FRACTION: f64 = 1.0 / 30.0;
 
 impl GeoOptions {
     /// Parse the options for `scene`; bad values are bad input naming the key.
@@ -85,7 +89,7 @@ impl GeoOptions {
             Some(v) => return Err(bad("mesh-order", v, "1 or 2")),
         };
         let min_window = match get("geo-min-window") {
-            None => crate::windows::MIN_WINDOW_FRACTION * mesh_size,
+            None => MIN_WINDOW_FRACTION * mesh_size,
             Some(v) => match v.parse::<f64>() {
                 Ok(w) if w.is_finite() && w >= 0.0 => w,
                 _ => return Err(bad("geo-min-window", &v, "a length in metres, 0 or more")),

@@ -5,6 +5,7 @@
 //! tolerances assume mm; in metres gmsh dropped two solids of the SVPGen fixture on import),
 //! and `Mesh.ScalingFactor` writes the mesh in metres (or mm with `units=mm`).
 
+use crate::occ_frames::SphereTurn;
 use crate::options::{GeoMode, GeoOptions, MeshUnit};
 use crate::refine::balls;
 use foamexport_api::Scene;
@@ -43,8 +44,19 @@ fn num(x: f64) -> String {
     s.replace("e0", "")
 }
 
-/// The script for `scene`: `source` is the STEP to merge (step mode) or `None` (occ mode).
-pub fn geo_text(scene: &Scene, o: &GeoOptions, source: Option<&StepSource>) -> String {
+/// Where the script's geometry comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Geometry {
+    /// Step mode: the STEP surface model to merge.
+    Step(StepSource),
+    /// Occ mode: OCC primitives fragmented by gmsh, each sphere turned about its centre
+    /// (one turn per scene sphere, see [`crate::occ_frames`]).
+    Occ(Vec<SphereTurn>),
+}
+
+/// The script for `scene` with the geometry `geometry` (its mode decides the periodicity
+/// statements too).
+pub fn geo_text(scene: &Scene, o: &GeoOptions, geometry: &Geometry) -> String {
     let b = &scene.periodic_box;
     let s = MODEL_SCALE;
     let lo: [f64; 3] = std::array::from_fn(|k| b.origin[k] * s);
@@ -93,15 +105,15 @@ pub fn geo_text(scene: &Scene, o: &GeoOptions, source: Option<&StepSource>) -> S
         num(hi[1]),
         num(hi[2])
     );
-    match (o.mode, source) {
-        (GeoMode::Step, Some(src)) => step_geometry(&mut g, src),
-        _ => occ_geometry(&mut g, scene),
+    match geometry {
+        Geometry::Step(src) => step_geometry(&mut g, src),
+        Geometry::Occ(turns) => occ_geometry(&mut g, scene, turns),
     }
     sides(&mut g);
     interface(&mut g);
-    match source {
-        Some(src) if o.mode == GeoMode::Step => exact_periodicity(&mut g, src, scene),
-        _ => periodicity(&mut g),
+    match geometry {
+        Geometry::Step(src) => exact_periodicity(&mut g, src, scene),
+        Geometry::Occ(_) => periodicity(&mut g),
     }
     groups(&mut g);
     sizes(&mut g, scene, o);
@@ -142,12 +154,7 @@ fn step_geometry(g: &mut String, src: &StepSource) {
     let _ = writeln!(g, "solid() = {{{}:{}}};", nf + 1, nf + ns);
 }
 
-/// Axis (unit, generic: (1, 2, 3)/√14) and angle (radians) by which occ mode turns every sphere
-/// primitive about its centre, so that no pole or seam falls on a box edge or side.
-const SPHERE_TURN_AXIS: [f64; 3] = [0.2672612419124244, 0.5345224838248488, 0.8017837257372732];
-const SPHERE_TURN_ANGLE: f64 = 0.7;
-
-fn occ_geometry(g: &mut String, scene: &Scene) {
+fn occ_geometry(g: &mut String, scene: &Scene, turns: &[SphereTurn]) {
     let s = MODEL_SCALE;
     let ims = images(scene);
     g.push_str(
@@ -163,9 +170,12 @@ fn occ_geometry(g: &mut String, scene: &Scene) {
         "// Each sphere is turned about its centre (same ball, other parametrisation): gmsh's\n\
          // Sphere has its poles on the z axis and its seam in the x-z plane, which for a sphere\n\
          // centred on a box edge or corner (SVPGen fixture) lie on the box's edges and sides;\n\
-         // OpenCASCADE's fragments then fail to orient and the side faces are not periodic.\n",
+         // OpenCASCADE's fragments then fail to orient and the side faces are not periodic.\n\
+         // The turn puts the poles as far as possible from the sphere's windows and side\n\
+         // circles (gmsh meshes in longitude and latitude, where chords near a pole bend).\n",
     );
     for (k, im) in ims.iter().enumerate() {
+        let SphereTurn { axis, angle, .. } = turns[im.sphere];
         let (x, y, z) = (
             num(im.centre[0] * s),
             num(im.centre[1] * s),
@@ -180,10 +190,10 @@ fn occ_geometry(g: &mut String, scene: &Scene) {
         let _ = writeln!(
             g,
             "Rotate {{{{{}, {}, {}}}, {{{x}, {y}, {z}}}, {}}} {{ Volume{{{}}}; }}",
-            num(SPHERE_TURN_AXIS[0]),
-            num(SPHERE_TURN_AXIS[1]),
-            num(SPHERE_TURN_AXIS[2]),
-            num(SPHERE_TURN_ANGLE),
+            num(axis[0]),
+            num(axis[1]),
+            num(axis[2]),
+            num(angle),
             k + 2
         );
         cx.push([

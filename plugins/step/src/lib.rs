@@ -24,6 +24,7 @@ pub mod nesting;
 pub mod parser;
 pub mod primitives;
 pub mod volume;
+pub mod windows;
 pub mod writer;
 
 use foamexport_api::plugin::output_path;
@@ -98,6 +99,10 @@ pub struct StepOptions {
     pub mode: Mode,
     /// `shift-origin` = `auto` | `none` | `dx,dy,dz` (metres).
     pub shift: Shift,
+    /// `step-min-window` (metres, ≥ 0): windows of smaller radius are opened to it before the
+    /// file is written ([`windows`]); `None` = [`windows::MIN_WINDOW_OF_MEAN_RADIUS`] × the
+    /// scene's mean radius, `Some(0.0)` = the exact B-rep of the scene as given.
+    pub min_window: Option<f64>,
 }
 
 impl StepOptions {
@@ -138,11 +143,19 @@ impl StepOptions {
                 Shift::Given([p[0], p[1], p[2]])
             }
         };
+        let min_window = match get("step-min-window") {
+            None => None,
+            Some(v) => match v.parse::<f64>() {
+                Ok(w) if w.is_finite() && w >= 0.0 => Some(w),
+                _ => return Err(bad("step-min-window", &v, "a length in metres, 0 or more")),
+            },
+        };
         Ok(Self {
             units,
             body,
             mode,
             shift,
+            min_window,
         })
     }
 }
@@ -524,12 +537,31 @@ impl Exporter for StepExporter {
             .file_name()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
+        // Windows too small to mesh (or for a CAD kernel's tolerance) are opened first; the
+        // file and every check then describe that scene, and the report says so.
+        let min_window = o
+            .min_window
+            .unwrap_or_else(|| windows::MIN_WINDOW_OF_MEAN_RADIUS * mean_radius(scene));
+        let (opened_scene, opened) = windows::open_small_windows(scene, min_window)?;
+        let mut outcomes = Vec::new();
+        if !opened.is_empty() {
+            outcomes.push(windows::windows_report(
+                "step-windows",
+                "the STEP file",
+                scene,
+                &opened_scene,
+                &opened,
+                min_window,
+                &target,
+            )?);
+        }
+        let scene = &opened_scene;
         let (text, exp) = step_text(scene, &o, &name)?;
         let pending = PendingFile::write_with(&target, |w| w.write_all(text.as_bytes()))?;
         drop(text);
         let bytes = std::fs::read(pending.temp_path()).map_err(|e| PluginError::io(&target, e))?;
         let t = std::time::Instant::now();
-        let outcomes = check_bytes(&target, &bytes, Some(&exp));
+        outcomes.extend(check_bytes(&target, &bytes, Some(&exp)));
         if std::env::var_os("STEP_TIMING").is_some() {
             eprintln!("step timing: check {:.2} s", t.elapsed().as_secs_f64());
         }
@@ -553,6 +585,12 @@ impl Exporter for StepExporter {
         }
         Ok(all)
     }
+}
+
+/// Mean sphere radius of `scene`, metres (0 for an empty scene).
+fn mean_radius(scene: &Scene) -> f64 {
+    let n = scene.spheres.len().max(1) as f64;
+    scene.spheres.iter().map(|s| s.radius).sum::<f64>() / n
 }
 
 /// The exporters this crate provides: `step`.

@@ -51,6 +51,66 @@ fn golden_small_scene() {
     assert!(fig(&c, "step-volume", "fluid+solid_rel_error") < 1e-9);
 }
 
+/// The small scene plus a sphere of half the first one's radius whose window with it is
+/// ~50 nm (overlap 1e-11 m along x).
+fn tiny_window_scene() -> Scene {
+    let mut scene = small_scene();
+    let (a, r1) = (scene.spheres[0].centre, scene.spheres[0].radius);
+    let r2 = 0.5 * r1;
+    let d = r1 + r2 - 1e-11;
+    scene.spheres.push(foamexport_api::Sphere {
+        centre: [a[0] + d, a[1], a[2]],
+        radius: r2,
+    });
+    scene
+}
+
+/// By default a window below 1 % of the mean radius is opened by growing the smaller sphere
+/// (`step-windows` in the report), and the file's exact volumes are the grown scene's;
+/// `step-min-window=0` writes the exact B-rep of the scene as given.
+#[test]
+fn tiny_windows_are_opened_by_default_and_kept_on_request() {
+    let scene = tiny_window_scene();
+    let exact = |s: &Scene| foamexport_measure::measure(s).unwrap().union_volume;
+    let dir = tempfile::tempdir().unwrap();
+    let (_, outcomes) = export_to(&scene, &opts(&[]), dir.path(), "opened");
+    all_pass(&outcomes);
+    let w = outcomes
+        .iter()
+        .find(|c| c.name == "step-windows")
+        .expect("a step-windows outcome");
+    assert_eq!(w.figures["windows_opened"], 1.0, "{}", w.message);
+    assert!(w.message.contains("sphere 5 "), "{}", w.message);
+    let growth = w.figures["max_growth_m"];
+    assert!(growth > 1e-9 && growth < 1e-7, "growth {growth}");
+    let mut grown = scene.clone();
+    grown.spheres[5].radius += growth;
+    let fluid = fig(&outcomes, "step-volume", "exact_fluid_volume");
+    assert!(
+        (fluid - exact(&grown)).abs() < 1e-12 * fluid,
+        "{fluid} vs {}",
+        exact(&grown)
+    );
+    assert!((fluid - exact(&scene)).abs() > 1e-9 * fluid);
+
+    let (_, kept) = export_to(&scene, &opts(&[("step-min-window", "0")]), dir.path(), "kept");
+    all_pass(&kept);
+    assert!(kept.iter().all(|c| c.name != "step-windows"));
+    let fluid = fig(&kept, "step-volume", "exact_fluid_volume");
+    assert!((fluid - exact(&scene)).abs() < 1e-12 * fluid);
+
+    let mut o = OutputSet::new();
+    let err = foamexport_step::StepExporter
+        .export(
+            &scene,
+            &opts(&[("step-min-window", "-1e-6")]),
+            &dir.path().join("bad"),
+            &mut o,
+        )
+        .unwrap_err();
+    assert!(err.to_string().contains("step-min-window"), "{err}");
+}
+
 #[test]
 fn reruns_are_byte_identical_and_every_real_has_a_point() {
     let d1 = tempfile::tempdir().unwrap();

@@ -1,4 +1,5 @@
-//! Windows too small for gmsh to mesh, opened before the geometry is written.
+//! Windows too small to mesh, opened before the geometry is written (STEP exporter and the
+//! `.geo` exporter, both modes).
 //!
 //! Why: the contact law leaves some pairs barely overlapping. A fresh paper-default N = 100
 //! REV (seed 5) has a window of radius 40 nm (overlap 9.6 pm) beside ones of 7 µm; gmsh's
@@ -9,12 +10,18 @@
 //! and 1 µm tried). Growing the smaller sphere by 23 nm so that the window's radius is 2 µm
 //! let gmsh mesh that REV (fluid 1.8e-6, solid 1.3e-5 off the exact volumes of the modified
 //! scene). The change is far below any element size; the report lists every sphere grown.
+//! PREFIX.step as the exact B-rep of the unmodified scene failed gmsh's 3D mesh the same way
+//! (N = 100 seeds 5 and 35, even with the `.geo` script's refinements), so the STEP exporter
+//! opens such windows too, by default to [`MIN_WINDOW_OF_MEAN_RADIUS`] of the mean radius
+//! (2 µm for the paper's foam, the `.geo` default at its default mesh size); an overlap of
+//! 10 pm is below any CAD kernel's tolerance anyway.
 
-use foamexport_api::{PluginError, Scene};
+use foamexport_api::{CheckOutcome, PluginError, Scene};
+use std::path::Path;
 
-/// Default smallest window radius, as a fraction of the mesh size: 2 µm at the default size
-/// of the paper's foam (h = 0.3 × 200 µm).
-pub const MIN_WINDOW_FRACTION: f64 = 1.0 / 30.0;
+/// Default smallest window radius of the STEP exporter (`step-min-window`), as a fraction of
+/// the scene's mean radius: 2 µm for the paper's foam (mean radius 200 µm).
+pub const MIN_WINDOW_OF_MEAN_RADIUS: f64 = 0.01;
 
 /// Most passes over all pairs: growing a sphere can turn a near-tangent pair with a gap
 /// smaller than the growth into a new small window, which the next pass opens.
@@ -62,7 +69,7 @@ pub fn open_small_windows(scene: &Scene, min_window: f64) -> Result<(Scene, Vec<
         // The overlapping pairs come from the exact measures' periodic cell grid (each
         // unordered pair and image once, sorted), so a pass costs one `measure`, not N².
         let contacts = foamexport_measure::measure(&out)
-            .map_err(|e| PluginError::BadInput(format!("geo: {e}")))?
+            .map_err(|e| PluginError::BadInput(format!("windows: {e}")))?
             .contacts;
         let mut changed = false;
         // Distinct spheres only: a sphere meeting its own image would need both copies grown
@@ -95,9 +102,56 @@ pub fn open_small_windows(scene: &Scene, min_window: f64) -> Result<(Scene, Vec<
         }
     }
     Err(PluginError::CheckFailed(format!(
-        "geo: windows below {min_window:e} m still appear after {MAX_PASSES} passes of opening them ({} spheres grown)",
+        "windows below {min_window:e} m still appear after {MAX_PASSES} passes of opening them ({} spheres grown)",
         opened.len()
     )))
+}
+
+/// The report entry `name` (`step-windows`, `geo-windows`) for opened windows: which spheres
+/// grew, by how much, and what that did to the exact fluid volume (m³, relative). `what`
+/// names the file that describes the grown scene.
+pub fn windows_report(
+    name: &str,
+    what: &str,
+    original: &Scene,
+    opened_scene: &Scene,
+    opened: &[Opened],
+    min_window: f64,
+    file: &Path,
+) -> Result<CheckOutcome, PluginError> {
+    let measure = |s: &Scene| {
+        foamexport_measure::measure(s)
+            .map(|m| m.union_volume)
+            .map_err(|e| PluginError::BadInput(format!("windows: {e}")))
+    };
+    let (before, after) = (measure(original)?, measure(opened_scene)?);
+    let max_growth = opened.iter().map(|g| g.growth).fold(0.0, f64::max);
+    let list: Vec<String> = opened
+        .iter()
+        .map(|g| {
+            format!(
+                "sphere {} +{:.3e} m (window with sphere {} was {:.3e} m)",
+                g.sphere, g.growth, g.other, g.window_before
+            )
+        })
+        .collect();
+    let mut figures = std::collections::BTreeMap::new();
+    figures.insert("windows_opened".into(), opened.len() as f64);
+    figures.insert("min_window_m".into(), min_window);
+    figures.insert("max_growth_m".into(), max_growth);
+    figures.insert("fluid_volume_rel_change".into(), (after - before) / before);
+    Ok(CheckOutcome {
+        name: name.into(),
+        file: file.to_path_buf(),
+        passed: true,
+        figures,
+        message: format!(
+            "{} window(s) below {min_window:.3e} m opened by growing the smaller sphere ({what} describes that scene; fluid volume {:+.2e} relative): {}",
+            opened.len(),
+            (after - before) / before,
+            list.join("; ")
+        ),
+    })
 }
 
 #[cfg(test)]
