@@ -95,11 +95,12 @@ impl Exporter for GeoExporter {
             })
             .transpose()?;
         let scene = &opened_scene;
-        // Step mode moves the cell origin away from near-degeneracies like the STEP exporter
-        // (`shift-origin`); the script then describes the shifted, periodically equal cell.
+        // Both modes move the cell origin away from near-degeneracies as the STEP exporter does
+        // (`shift-origin`, [`foamexport_step::auto_origin_shift`]); the script then describes
+        // the shifted, periodically equal cell.
         let shifted;
-        let scene = match (o.mode, shift_of(&options.extra, scene)?) {
-            (GeoMode::Step, s) if s != [0.0; 3] => {
+        let scene = match shift_of(&options.extra, scene)? {
+            s if s != [0.0; 3] => {
                 shifted = foamexport_brep::shifted_scene(scene, s);
                 &shifted
             }
@@ -257,7 +258,7 @@ fn shift_of(
 ) -> Result<[f64; 3], PluginError> {
     let o = StepOptions::from_extra(extra)?;
     Ok(match o.shift {
-        Shift::Auto => foamexport_brep::choose_origin_shift(scene, 1e-9 * scene.mean_radius()),
+        Shift::Auto => foamexport_step::auto_origin_shift(scene),
         Shift::None => [0.0; 3],
         Shift::Given(s) => s,
     })

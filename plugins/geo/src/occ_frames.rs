@@ -26,8 +26,8 @@ type V3 = Vector3<f64>;
 /// its opposite are the same choice). 256 keep the best axis within ~0.1 rad of the optimum.
 const CANDIDATE_AXES: usize = 256;
 
-/// Turn about the chosen pole axis after aligning gmsh's z axis with it, radians: puts the
-/// seam (gmsh's x-z half plane) in a generic plane through the axis, never a box side.
+/// First turn tried about the chosen pole axis after aligning gmsh's z axis with it, radians
+/// (a generic start: the seam, gmsh's x-z half plane, then lies in no box side).
 const SEAM_TWIST: f64 = 0.7;
 
 /// A circle on a sphere: unit axis from the sphere's centre and angular radius (radians).
@@ -116,27 +116,119 @@ pub struct SphereTurn {
     pub angle: f64,
     /// Smallest angle, radians, from either pole to any circle on the sphere.
     pub clearance: f64,
+    /// min(clearance, [`seam_score`]) of the chosen turn, radians.
+    pub score: f64,
 }
 
+/// Points where two of `circles` cross (unit vectors from the sphere's centre).
+fn crossings(circles: &[Circle]) -> Vec<V3> {
+    let mut out = Vec::new();
+    for (i, c1) in circles.iter().enumerate() {
+        for c2 in &circles[i + 1..] {
+            let n = c1.axis.cross(&c2.axis);
+            let nn = n.norm_squared();
+            if nn < 1e-12 {
+                continue; // the same or opposite axes: no isolated crossing
+            }
+            let (g, k1, k2) = (c1.axis.dot(&c2.axis), c1.angle.cos(), c2.angle.cos());
+            let (a, b) = ((k1 - k2 * g) / (1.0 - g * g), (k2 - k1 * g) / (1.0 - g * g));
+            let h = 1.0 - (a * k1 + b * k2);
+            if h < 0.0 {
+                continue;
+            }
+            let x0 = c1.axis * a + c2.axis * b;
+            let up = n * (h / nn).sqrt();
+            out.push(x0 + up);
+            out.push(x0 - up);
+        }
+    }
+    out
+}
+
+/// How well the seam, the half great circle from pole `p` through `s` to −`p`, sits among
+/// `circles` and their `crossings`, radians: the smallest of, per circle, its distance from the
+/// seam when the seam misses it or the angle at which the seam crosses it, and the distance of
+/// every crossing point from the seam.
+///
+/// Why: OpenCASCADE cuts every face the seam runs through along it, and gmsh meshes those
+/// faces in (longitude, latitude), where the seam is the chart's border. A seam passing
+/// 0.045 rad from a circle it does not cross (fresh N = 100 REV, seed 1, the one fixed twist
+/// for every sphere) left a sliver of face between the two that gmsh meshed with invalid
+/// triangles; it then refined that face's edges, one of them a periodic copy, and the 2D mesh
+/// stopped. Turning that sphere's seam 1.3 rad further (nearest miss 0.52 rad, crossings at
+/// 1.1 rad or more) let the REV mesh.
+fn seam_score(p: &V3, s: &V3, circles: &[Circle], crossings: &[V3]) -> f64 {
+    use std::f64::consts::PI;
+    let n = p.cross(s);
+    let mut score = PI;
+    for c in circles {
+        // Along the seam x(φ) = p cos φ + s sin φ, φ ∈ [0, π]: x·a = ρ cos(φ − ψ).
+        let (a, b) = (p.dot(&c.axis), s.dot(&c.axis));
+        let (rho, psi) = (a.hypot(b), b.atan2(a));
+        let hi = if psi > 0.0 { rho } else { a.abs() };
+        let lo = if psi < 0.0 { -rho } else { -a.abs() };
+        let k = c.angle.cos();
+        let part = if lo < k && k < hi {
+            // Crossing angle β: sin β = |d(x·a)/dφ| / sin θ at the crossing.
+            ((rho * rho - k * k).max(0.0).sqrt() / c.angle.sin())
+                .clamp(0.0, 1.0)
+                .asin()
+        } else if k >= hi {
+            hi.clamp(-1.0, 1.0).acos() - c.angle
+        } else {
+            c.angle - lo.clamp(-1.0, 1.0).acos()
+        };
+        score = score.min(part.abs());
+    }
+    for v in crossings {
+        let d = if v.dot(s) > 0.0 {
+            v.dot(&n).abs().clamp(0.0, 1.0).asin()
+        } else {
+            v.dot(p)
+                .clamp(-1.0, 1.0)
+                .acos()
+                .min((-v.dot(p)).clamp(-1.0, 1.0).acos())
+        };
+        score = score.min(d);
+    }
+    score
+}
+
+/// Pole axes, best first by [`clearance`], that [`sphere_turns`] tries seams for.
+const POLES_TRIED: usize = 8;
+
+/// Seam directions tried per pole axis (evenly spread turns about it).
+const TWISTS_TRIED: usize = 32;
+
 /// Per sphere of `scene`: the turn that takes gmsh's sphere primitive (poles on z, seam in
-/// the x-z half plane) to poles on the axis of largest [`clearance`] from the sphere's circles.
+/// the x-z half plane) to the pole axis and seam of largest min([`clearance`],
+/// [`seam_score`]) among the [`POLES_TRIED`] axes of largest clearance and [`TWISTS_TRIED`]
+/// seams each (first one on ties: deterministic).
 pub fn sphere_turns(scene: &Scene) -> Result<Vec<SphereTurn>, PluginError> {
     let all = circles(scene)?;
     Ok(all
         .iter()
         .map(|cs| {
-            let (mut best, mut best_clear) = (candidate(0), -1.0);
-            for k in 0..CANDIDATE_AXES {
+            let mut poles: Vec<(f64, usize)> = (0..CANDIDATE_AXES)
+                .map(|k| (clearance(&candidate(k), cs), k))
+                .collect();
+            poles.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+            let xs = crossings(cs);
+            let mut best: Option<(f64, UnitQuaternion<f64>, f64)> = None;
+            for &(clear, k) in poles.iter().take(POLES_TRIED) {
                 let d = candidate(k);
-                let c = clearance(&d, cs);
-                if c > best_clear {
-                    (best, best_clear) = (d, c);
+                let align =
+                    UnitQuaternion::rotation_between(&V3::z(), &d).unwrap_or_else(UnitQuaternion::identity);
+                for j in 0..TWISTS_TRIED {
+                    let tw = SEAM_TWIST + std::f64::consts::TAU * j as f64 / TWISTS_TRIED as f64;
+                    let q = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(d), tw) * align;
+                    let score = clear.min(seam_score(&d, &(q * V3::x()), cs, &xs));
+                    if best.as_ref().is_none_or(|b| score > b.0) {
+                        best = Some((score, q, clear));
+                    }
                 }
             }
-            let align =
-                UnitQuaternion::rotation_between(&V3::z(), &best).unwrap_or_else(UnitQuaternion::identity);
-            let twist = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(best), SEAM_TWIST);
-            let q = twist * align;
+            let (score, q, clear) = best.expect("at least one candidate");
             let (axis, angle) = q
                 .axis_angle()
                 .map(|(a, t)| ([a[0], a[1], a[2]], t))
@@ -144,7 +236,8 @@ pub fn sphere_turns(scene: &Scene) -> Result<Vec<SphereTurn>, PluginError> {
             SphereTurn {
                 axis,
                 angle,
-                clearance: best_clear,
+                clearance: clear,
+                score,
             }
         })
         .collect())
@@ -194,6 +287,41 @@ mod tests {
             );
             // Three or four circles leave room far from all of them.
             assert!(clear > 0.3, "sphere {k}: clearance {clear}");
+        }
+    }
+
+    #[test]
+    fn seam_score_measures_misses_crossing_angles_and_crossing_points() {
+        // Seam from z through +x to −z (the x-z half plane, x ≥ 0).
+        let (p, s) = (V3::z(), V3::x());
+        // A small circle 0.1 rad beside the seam's plane: missed by 0.1.
+        let beside = Circle {
+            axis: V3::y(),
+            angle: std::f64::consts::FRAC_PI_2 - 0.1,
+        };
+        assert!((seam_score(&p, &s, &[beside], &[]) - 0.1).abs() < 1e-12);
+        // A circle centred on the seam: crossed at right angles.
+        let across = Circle {
+            axis: V3::x(),
+            angle: 1.0,
+        };
+        assert!((seam_score(&p, &s, &[across], &[]) - std::f64::consts::FRAC_PI_2).abs() < 1e-6);
+        // A crossing point 0.25 rad from the seam, and one behind the poles' plane.
+        let v = V3::new(0.25f64.cos(), 0.25f64.sin(), 0.0);
+        assert!((seam_score(&p, &s, &[], &[v]) - 0.25).abs() < 1e-12);
+        let behind = V3::new(-0.6f64.sin(), 0.0, 0.6f64.cos());
+        assert!((seam_score(&p, &s, &[], &[behind]) - 0.6).abs() < 1e-12);
+        // Two circles crossing: their crossing points satisfy both.
+        let c2 = Circle {
+            axis: V3::new(0.0, 1.0, 1.0).normalize(),
+            angle: 1.2,
+        };
+        let xs = crossings(&[across, c2]);
+        assert_eq!(xs.len(), 2);
+        for x in xs {
+            assert!((x.norm() - 1.0).abs() < 1e-12);
+            assert!((x.dot(&across.axis) - 1f64.cos()).abs() < 1e-12);
+            assert!((x.dot(&c2.axis) - 1.2f64.cos()).abs() < 1e-12);
         }
     }
 

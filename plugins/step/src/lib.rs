@@ -232,9 +232,8 @@ pub fn step_text(scene: &Scene, o: &StepOptions, file_name: &str) -> Result<(Str
             ))
         }
         Mode::Brep => {
-            let eps = 1e-9 * scene.mean_radius();
             let shift = match o.shift {
-                Shift::Auto => choose_origin_shift(scene, eps),
+                Shift::Auto => auto_origin_shift(scene),
                 Shift::None => [0.0; 3],
                 Shift::Given(s) => s,
             };
@@ -541,7 +540,7 @@ impl Exporter for StepExporter {
         // file and every check then describe that scene, and the report says so.
         let min_window = o
             .min_window
-            .unwrap_or_else(|| windows::MIN_WINDOW_OF_MEAN_RADIUS * mean_radius(scene));
+            .unwrap_or_else(|| windows::MIN_WINDOW_OF_MEAN_RADIUS * scene.mean_radius());
         let (opened_scene, opened) = windows::open_small_windows(scene, min_window)?;
         let mut outcomes = Vec::new();
         if !opened.is_empty() {
@@ -587,10 +586,27 @@ impl Exporter for StepExporter {
     }
 }
 
-/// Mean sphere radius of `scene`, metres (0 for an empty scene).
-fn mean_radius(scene: &Scene) -> f64 {
-    let n = scene.spheres.len().max(1) as f64;
-    scene.spheres.iter().map(|s| s.radius).sum::<f64>() / n
+/// Clearance, as a fraction of the mean radius, that `shift-origin = auto` wants between the
+/// box sides and the arrangement's critical points (sphere tangencies, triple points, circle
+/// tangencies; [`choose_origin_shift`]): with less, the cell origin is moved.
+///
+/// Why 1e-3 and not the B-rep's own 1e-6: gmsh meshes an edge of 14 nm between two crossing
+/// points on a box side with one segment beside segments of the local size h/40, and the 1D
+/// mesh of the sphere face there intersected itself (fresh N = 100 REV, seed 8, `.geo` occ
+/// mode: a triple point of three spheres 14 nm from the side z = L; gmsh split the edge on one
+/// side only and the periodic copy stopped the 2D mesh). PREFIX.step and the `.geo` script
+/// use the same rule, so that they describe the same cell.
+pub const AUTO_SHIFT_CLEARANCE_PER_RADIUS: f64 = 1e-3;
+
+/// The cell-origin shift (metres) of `shift-origin = auto`: zero when every box side keeps
+/// [`AUTO_SHIFT_CLEARANCE_PER_RADIUS`] × the mean radius from the critical points, else the
+/// best of [`choose_origin_shift`]'s candidates.
+pub fn auto_origin_shift(scene: &Scene) -> [f64; 3] {
+    // `choose_origin_shift` keeps the origin when its clearance is ≥ 1e3 · eps.
+    choose_origin_shift(
+        scene,
+        1e-3 * AUTO_SHIFT_CLEARANCE_PER_RADIUS * scene.mean_radius(),
+    )
 }
 
 /// The exporters this crate provides: `step`.
