@@ -95,11 +95,15 @@ impl Exporter for GeoExporter {
             })
             .transpose()?;
         let scene = &opened_scene;
-        // Both modes move the cell origin away from near-degeneracies as the STEP exporter does
-        // (`shift-origin`, [`foamexport_step::auto_origin_shift`]); the script then describes
-        // the shifted, periodically equal cell.
+        // Both modes move the cell origin away from near-degeneracies (`shift-origin`; step
+        // mode by the STEP exporter's rule, occ mode by [`OCC_SHIFT_CLEARANCE_PER_RADIUS`]);
+        // the script then describes the shifted, periodically equal cell.
         let shifted;
-        let scene = match shift_of(&options.extra, scene)? {
+        let clearance = match o.mode {
+            GeoMode::Step => foamexport_step::AUTO_SHIFT_CLEARANCE_PER_RADIUS,
+            GeoMode::Occ => OCC_SHIFT_CLEARANCE_PER_RADIUS,
+        };
+        let scene = match shift_of(&options.extra, scene, clearance)? {
             s if s != [0.0; 3] => {
                 shifted = foamexport_brep::shifted_scene(scene, s);
                 &shifted
@@ -251,14 +255,28 @@ fn stage_for_check(near: &Path, text: &str, merged: &[PendingFile]) -> Result<St
     Ok(Staged { _dir: dir, script })
 }
 
-/// The origin shift for `shift-origin` (as the STEP exporter reads it), metres.
+/// Clearance between the box sides and the arrangement's critical points, as a fraction of
+/// the mean radius, that occ mode's `shift-origin = auto` wants
+/// ([`foamexport_step::auto_origin_shift`]).
+///
+/// Why more than step mode's 1e-6: gmsh meshes an edge of 14 nm between two crossing points on
+/// a box side with one segment beside segments of the local size h/40, and the 1D mesh of the
+/// sphere face there intersected itself (fresh N = 100 REV, seed 8: a triple point of three
+/// spheres 14 nm from the side z = L; gmsh split the edge on one side only and the periodic
+/// copy stopped the 2D mesh). Not in step mode: with this rule its seed 4, which meshed with
+/// the STEP rule, stopped at "Can't find periodic counterpart of mesh edge".
+pub const OCC_SHIFT_CLEARANCE_PER_RADIUS: f64 = 1e-3;
+
+/// The origin shift for `shift-origin` (as the STEP exporter reads it; `auto` with the wanted
+/// clearance `clearance_per_radius`), metres.
 fn shift_of(
     extra: &std::collections::BTreeMap<String, String>,
     scene: &Scene,
+    clearance_per_radius: f64,
 ) -> Result<[f64; 3], PluginError> {
     let o = StepOptions::from_extra(extra)?;
     Ok(match o.shift {
-        Shift::Auto => foamexport_step::auto_origin_shift(scene),
+        Shift::Auto => foamexport_step::auto_origin_shift(scene, clearance_per_radius),
         Shift::None => [0.0; 3],
         Shift::Given(s) => s,
     })

@@ -233,7 +233,7 @@ pub fn step_text(scene: &Scene, o: &StepOptions, file_name: &str) -> Result<(Str
         }
         Mode::Brep => {
             let shift = match o.shift {
-                Shift::Auto => auto_origin_shift(scene),
+                Shift::Auto => auto_origin_shift(scene, AUTO_SHIFT_CLEARANCE_PER_RADIUS),
                 Shift::None => [0.0; 3],
                 Shift::Given(s) => s,
             };
@@ -588,25 +588,16 @@ impl Exporter for StepExporter {
 
 /// Clearance, as a fraction of the mean radius, that `shift-origin = auto` wants between the
 /// box sides and the arrangement's critical points (sphere tangencies, triple points, circle
-/// tangencies; [`choose_origin_shift`]): with less, the cell origin is moved.
-///
-/// Why 1e-3 and not the B-rep's own 1e-6: gmsh meshes an edge of 14 nm between two crossing
-/// points on a box side with one segment beside segments of the local size h/40, and the 1D
-/// mesh of the sphere face there intersected itself (fresh N = 100 REV, seed 8, `.geo` occ
-/// mode: a triple point of three spheres 14 nm from the side z = L; gmsh split the edge on one
-/// side only and the periodic copy stopped the 2D mesh). PREFIX.step and the `.geo` script
-/// use the same rule, so that they describe the same cell.
-pub const AUTO_SHIFT_CLEARANCE_PER_RADIUS: f64 = 1e-3;
+/// tangencies; [`choose_origin_shift`]) in PREFIX.step and the `.geo` step mode: with less, the
+/// cell origin is moved. (The `.geo` occ mode asks for more, see `foamexport_geo`.)
+pub const AUTO_SHIFT_CLEARANCE_PER_RADIUS: f64 = 1e-6;
 
-/// The cell-origin shift (metres) of `shift-origin = auto`: zero when every box side keeps
-/// [`AUTO_SHIFT_CLEARANCE_PER_RADIUS`] × the mean radius from the critical points, else the
-/// best of [`choose_origin_shift`]'s candidates.
-pub fn auto_origin_shift(scene: &Scene) -> [f64; 3] {
+/// The cell-origin shift (metres) of `shift-origin = auto` for a wanted clearance of
+/// `clearance_per_radius` × the mean radius: zero when every box side keeps it from the
+/// critical points, else the best of [`choose_origin_shift`]'s candidates.
+pub fn auto_origin_shift(scene: &Scene, clearance_per_radius: f64) -> [f64; 3] {
     // `choose_origin_shift` keeps the origin when its clearance is ≥ 1e3 · eps.
-    choose_origin_shift(
-        scene,
-        1e-3 * AUTO_SHIFT_CLEARANCE_PER_RADIUS * scene.mean_radius(),
-    )
+    choose_origin_shift(scene, 1e-3 * clearance_per_radius * scene.mean_radius())
 }
 
 /// The exporters this crate provides: `step`.
