@@ -1,5 +1,6 @@
 //! Occ mode: the turn of each sphere primitive about its centre, chosen so that its poles lie
-//! far from every circle that OpenCASCADE's fragments draw on it.
+//! far from every circle that OpenCASCADE's fragments draw on it, and its seam far from the
+//! circles it misses and their crossing points (see [`seam_score`]).
 //!
 //! Why: gmsh meshes a spherical face in its (u, v) = (longitude, latitude) chart, where a
 //! mesh edge is a straight segment. Near a pole a short piece of the sphere spans a wide range
@@ -14,7 +15,8 @@
 //! cannot be hidden in a removed part of the sphere the way the step-mode surface model hides
 //! it; the best is the direction farthest (both poles) from every window circle and every
 //! box-side circle of the sphere and its periodic images. The choice depends only on the
-//! sphere's neighbourhood, so a sphere and its images get the same turn.
+//! sphere's neighbourhood, so a sphere and its images get the same turn. Fresh N = 100 REVs,
+//! seeds 1–8: all mesh in 3D (docs/geo.md); with the fixed turn seeds 3, 4 and 5 did not.
 
 use foamexport_api::{PluginError, Scene};
 use foamexport_step::primitives::images;
