@@ -16,7 +16,7 @@
 //! it; the best is the direction farthest (both poles) from every window circle and every
 //! box-side circle of the sphere and its periodic images. The choice depends only on the
 //! sphere's neighbourhood, so a sphere and its images get the same turn. Fresh N = 100 REVs,
-//! seeds 1–8: all mesh in 3D (docs/geo.md); with the fixed turn seeds 3, 4 and 5 did not.
+//! seeds 1–11: all mesh in 3D (docs/geo.md); with the fixed turn seeds 3, 4 and 5 did not.
 
 use foamexport_api::{PluginError, Scene};
 use foamexport_step::primitives::images;
