@@ -40,11 +40,7 @@ struct Circle {
 }
 
 fn candidate(k: usize) -> V3 {
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    let z = 1.0 - (k as f64 + 0.5) / CANDIDATE_AXES as f64;
-    let rho = (1.0 - z * z).sqrt();
-    let phi = golden * k as f64;
-    V3::new(rho * phi.cos(), rho * phi.sin(), z)
+    foamexport_step::geom::half_sphere_spiral(k, CANDIDATE_AXES)
 }
 
 /// Smallest angle, radians, from either pole ±`d` to any of `circles`.

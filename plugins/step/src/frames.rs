@@ -127,14 +127,9 @@ const SPREAD_AXES: usize = 64;
 /// seed 2). 0.1 rad ≈ 5.7°.
 const MIN_POLE_CLEARANCE: f64 = 0.1;
 
-/// The `k`-th of [`SPREAD_AXES`] directions on a Fibonacci spiral over the upper half sphere
-/// (an axis and its opposite are the same choice).
+/// The `k`-th of [`SPREAD_AXES`] directions spread over the upper half sphere.
 fn spread_axis(k: usize) -> V3 {
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    let z = 1.0 - (k as f64 + 0.5) / SPREAD_AXES as f64;
-    let rho = (1.0 - z * z).sqrt();
-    let phi = golden * k as f64;
-    V3::new(rho * phi.cos(), rho * phi.sin(), z)
+    crate::geom::half_sphere_spiral(k, SPREAD_AXES)
 }
 
 /// Smallest angle, radians, between the poles `u` of the faces' spheres and the faces'

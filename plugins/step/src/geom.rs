@@ -17,6 +17,17 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 /// 3-vector of f64.
 pub type V3 = nalgebra::Vector3<f64>;
 
+/// The `k`-th of `n` unit directions on a Fibonacci spiral over the upper half sphere (z > 0;
+/// an axis and its opposite are the same choice), evenly spread: candidate axes for the
+/// spheres' frames here and for the `.geo` occ mode's sphere turns.
+pub fn half_sphere_spiral(k: usize, n: usize) -> V3 {
+    let golden = PI * (3.0 - 5f64.sqrt());
+    let z = 1.0 - (k as f64 + 0.5) / n as f64;
+    let rho = (1.0 - z * z).sqrt();
+    let phi = golden * k as f64;
+    V3::new(rho * phi.cos(), rho * phi.sin(), z)
+}
+
 /// `[x, y, z]` → vector.
 pub fn v3(a: [f64; 3]) -> V3 {
     V3::new(a[0], a[1], a[2])
