@@ -5,7 +5,7 @@
 //! the same triangles with opposite orientation).
 
 use crate::discretise::{discretise, Discretised};
-use crate::face_mesh::{FaceFail, FaceMesh};
+use crate::face_mesh::{face_loops, FaceFail, FaceMesh};
 use crate::periodic::{copy_face, node_map};
 use crate::plane_face::mesh_plane;
 use crate::sphere_patch::mesh_sphere;
@@ -46,14 +46,33 @@ pub fn tessellate(
     max_edge: Option<f64>,
     parallel: bool,
 ) -> Result<Tessellation, StlError> {
+    Ok(tessellate_rounds(brep, tol, max_edge, parallel, true)?.0)
+}
+
+/// [`tessellate`], also returning the number of boundary-refinement rounds; with
+/// `keep_unaffected = false` every face is meshed again each round (the reference that
+/// the tests compare the default with).
+fn tessellate_rounds(
+    brep: &Brep,
+    tol: f64,
+    max_edge: Option<f64>,
+    parallel: bool,
+    keep_unaffected: bool,
+) -> Result<(Tessellation, usize), StlError> {
     // Discretise and mesh; faces whose boundary chords cross (nearly tangent arcs, thin
-    // walls) name their edges, which get twice the points, and everything is redone (the
-    // edges are shared, so both faces of an edge must see the same points). Bounded.
+    // walls) name their edges, which get twice the points, and the faces on those edges are
+    // meshed again (the edges are shared, so both faces of an edge must see the same
+    // points). Bounded. A face's mesh depends only on the points of its own edges (its
+    // boundary's positions and order), so a face none of whose edges changed keeps its mesh
+    // from the last round, with its boundary renumbered to the new global node ids: the
+    // same result as meshing every face again, without redoing them all each round.
     let mut extra = vec![0u32; brep.edges.len()];
     let max_points = 50_000_000;
     let n = brep.faces.len();
     let mut round = 0;
-    let (d, mut fm) = loop {
+    let mut fm: Vec<Option<FaceMesh>> = vec![None; n];
+    let mut redo = vec![true; n];
+    let d = loop {
         let d: Discretised = discretise(brep, tol, max_edge, &extra)?;
         let direct = |f: usize| -> Option<Result<FaceMesh, FaceFail>> {
             let face = &brep.faces[f];
@@ -67,20 +86,26 @@ pub fn tessellate(
                 Surface::Plane { max: true, .. } => return None,
             })
         };
+        let todo: Vec<usize> = (0..n).filter(|&f| redo[f]).collect();
         let meshes: Vec<Option<Result<FaceMesh, FaceFail>>> = if parallel {
-            (0..n).into_par_iter().map(direct).collect()
+            todo.par_iter().map(|&f| direct(f)).collect()
         } else {
-            (0..n).map(direct).collect()
+            todo.iter().map(|&f| direct(f)).collect()
         };
-        let mut fm: Vec<Option<FaceMesh>> = Vec::with_capacity(n);
+        for (f, m) in fm.iter_mut().enumerate() {
+            if let (false, Some(m)) = (redo[f], m.as_mut()) {
+                m.boundary = face_loops(&brep.faces[f], &d).0;
+            }
+        }
         let mut refine = Vec::new();
+        let mut failed = Vec::new();
         let mut first_fail = None;
-        for (f, m) in meshes.into_iter().enumerate() {
+        for (&f, m) in todo.iter().zip(meshes) {
             match m {
-                None => fm.push(None),
-                Some(Ok(m)) => fm.push(Some(m)),
+                None => fm[f] = None,
+                Some(Ok(m)) => fm[f] = Some(m),
                 Some(Err(e)) => {
-                    fm.push(None);
+                    fm[f] = None;
                     if e.edges.is_empty() || round >= 8 {
                         return Err(StlError::Face {
                             face: f,
@@ -93,12 +118,13 @@ pub fn tessellate(
                         });
                     }
                     first_fail.get_or_insert(f);
+                    failed.push(f);
                     refine.extend(e.edges);
                 }
             }
         }
         if refine.is_empty() {
-            break (d, fm);
+            break d;
         }
         refine.sort_unstable();
         refine.dedup();
@@ -115,11 +141,22 @@ pub fn tessellate(
         refine.extend(partners);
         refine.sort_unstable();
         refine.dedup();
+        let mut changed = vec![false; brep.edges.len()];
         for e in refine {
             extra[e] += 1;
+            changed[e] = true;
+        }
+        for (f, face) in brep.faces.iter().enumerate() {
+            redo[f] = !keep_unaffected || face.loops.iter().flatten().any(|&(e, _)| changed[e]);
+        }
+        for f in failed {
+            redo[f] = true;
         }
         if std::env::var_os("STL_DEBUG").is_some() {
-            eprintln!("stl: boundary refinement round {round}, first failing face {first_fail:?}");
+            let again = redo.iter().filter(|&&r| r).count();
+            eprintln!(
+                "stl: boundary refinement round {round}, first failing face {first_fail:?}, {again} of {n} faces meshed again"
+            );
         }
         round += 1;
     };
@@ -167,11 +204,14 @@ pub fn tessellate(
     if nodes.len() > u32::MAX as usize / 2 {
         return Err(StlError::TooLarge(nodes.len()));
     }
-    Ok(Tessellation {
-        nodes,
-        face_tris,
-        face_patch,
-    })
+    Ok((
+        Tessellation {
+            nodes,
+            face_tris,
+            face_patch,
+        },
+        round,
+    ))
 }
 
 /// Human-readable description of face `f` for error messages.
@@ -209,4 +249,35 @@ pub fn region_mesh(t: &Tessellation, faces: &[(usize, bool)], skip: &HashSet<usi
     }
     tris.sort_by_key(|x| x.0);
     RegionMesh { tris }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use foamexport_api::ReadOptions;
+    use foamexport_brep::BrepOptions;
+
+    /// Keeping the meshes of the faces whose edges did not change gives exactly the
+    /// tessellation of meshing every face again, on a paper-default N = 100 REV whose
+    /// boundary needs one refinement round (7 of its 336 faces are meshed again).
+    #[test]
+    fn only_faces_on_refined_edges_are_meshed_again() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/geo/rev100_seed2.txt");
+        let bytes = std::fs::read(&path).unwrap();
+        let scene = foamexport_text::text_format::parse_text(&path, &bytes, &ReadOptions::default()).unwrap();
+        let brep = Brep::build(&scene, &BrepOptions::default()).unwrap();
+        let tol = crate::default_tolerance(&scene);
+        let (kept, rounds) = tessellate_rounds(&brep, tol, None, true, true).unwrap();
+        let (all, rounds_all) = tessellate_rounds(&brep, tol, None, true, false).unwrap();
+        assert!(
+            rounds >= 1,
+            "the scene no longer needs a refinement round: pick another"
+        );
+        assert_eq!(rounds, rounds_all);
+        assert_eq!(kept.face_tris, all.face_tris);
+        assert_eq!(kept.face_patch, all.face_patch);
+        let bits = |t: &Tessellation| t.nodes.iter().map(|p| p.map(f64::to_bits)).collect::<Vec<_>>();
+        assert_eq!(bits(&kept), bits(&all));
+    }
 }

@@ -194,7 +194,8 @@ impl FaceCdt {
 
     /// Insert `pts` (chart positions; `what` names them in errors), lifting the new ones to
     /// 3D; a point on an existing vertex is skipped, one that would split a constraint edge
-    /// is an error.
+    /// is an error. (Inserting with a nearby vertex as spade's location hint was tried: it
+    /// changed a few triangles of an N = 4 000 REV, so the walk stays spade's default.)
     fn insert_points(
         &mut self,
         pts: &[[f64; 2]],
@@ -224,6 +225,15 @@ impl FaceCdt {
     /// chart vertices, counter-clockwise), insert its chart centroid (lifted to 3D by
     /// `lift`). At most `max_passes` passes and `max_points` Steiner points; returns the
     /// number of bad triangles left.
+    ///
+    /// `bad` must depend on the triangle alone. Then a pass tests only the triangles made
+    /// since the last one: every triangle that an insertion creates has the inserted vertex
+    /// as a corner (the point splits its triangle or edge, and each Delaunay flip makes two
+    /// triangles on it), so a triangle whose corners are all older than the last pass's test
+    /// was tested then and found good — unless it was bad and survived (its centroid
+    /// coincided with a vertex), which is why those are re-tested. Same triangles, same
+    /// order, same points as testing every triangle every pass; the predicates (`off_plane`
+    /// above all) were most of the tessellation time.
     pub fn refine(
         &mut self,
         bad: impl Fn(&[[f64; 3]; 3], [u8; 3], &[[f64; 2]; 3]) -> bool,
@@ -231,10 +241,21 @@ impl FaceCdt {
         max_passes: usize,
         max_points: usize,
     ) -> Result<usize, String> {
+        let key = |mut ids: [usize; 3]| {
+            ids.sort_unstable();
+            ids
+        };
         let mut left = 0;
+        // Vertices below `tested` existed at the last pass's test.
+        let mut tested = 0;
+        let mut still_bad: std::collections::HashSet<[usize; 3]> = Default::default();
         for _ in 0..max_passes {
             let mut todo = Vec::new();
+            let mut bad_now = std::collections::HashSet::new();
             for (ids, c) in self.inner() {
+                if ids.iter().all(|&v| v < tested) && !still_bad.contains(&key(ids)) {
+                    continue;
+                }
                 let p = [self.pos[ids[0]], self.pos[ids[1]], self.pos[ids[2]]];
                 let s = [self.sides[ids[0]], self.sides[ids[1]], self.sides[ids[2]]];
                 if bad(&p, s, &c) {
@@ -242,6 +263,7 @@ impl FaceCdt {
                         (c[0][0] + c[1][0] + c[2][0]) / 3.0,
                         (c[0][1] + c[1][1] + c[2][1]) / 3.0,
                     ]);
+                    bad_now.insert(key(ids));
                 }
             }
             left = todo.len();
@@ -251,8 +273,75 @@ impl FaceCdt {
             if self.pos.len() + todo.len() > max_points {
                 return Ok(left);
             }
+            tested = self.pos.len();
+            still_bad = bad_now;
             self.insert_points(&todo, &lift, "Steiner point")?;
         }
         Ok(left)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Square with a square hole, refined by area and edge length: the incremental passes
+    /// give the same vertices and triangles as testing every triangle every pass.
+    #[test]
+    fn incremental_refinement_equals_testing_every_triangle() {
+        let chart = vec![
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [1.0, 1.0],
+            [0.0, 1.0],
+            [0.4, 0.4],
+            [0.4, 0.6],
+            [0.6, 0.6],
+            [0.6, 0.4],
+        ];
+        let pos: Vec<[f64; 3]> = chart.iter().map(|c| [c[0], c[1], 0.0]).collect();
+        let loops = vec![vec![0, 1, 2, 3], vec![4, 5, 6, 7]];
+        let area = |c: &[[f64; 2]; 3]| {
+            0.5 * ((c[1][0] - c[0][0]) * (c[2][1] - c[0][1]) - (c[1][1] - c[0][1]) * (c[2][0] - c[0][0]))
+        };
+        // Finer near the hole's corner (0.4, 0.4): many passes.
+        let bad = |_: &[[f64; 3]; 3], _: [u8; 3], c: &[[f64; 2]; 3]| {
+            let m = [
+                (c[0][0] + c[1][0] + c[2][0]) / 3.0,
+                (c[0][1] + c[1][1] + c[2][1]) / 3.0,
+            ];
+            let d = ((m[0] - 0.4).powi(2) + (m[1] - 0.4).powi(2)).sqrt();
+            area(c) > 2e-4 * (0.05 + d)
+        };
+        let lift = |z: [f64; 2]| [z[0], z[1], 0.0];
+        let mut fast = FaceCdt::new(&chart, pos.clone(), vec![0; 8], &loops).unwrap();
+        assert_eq!(fast.refine(bad, lift, 60, 100_000).unwrap(), 0);
+        // Reference: every triangle tested on every pass.
+        let mut full = FaceCdt::new(&chart, pos, vec![0; 8], &loops).unwrap();
+        let mut passes = 0;
+        loop {
+            let todo: Vec<[f64; 2]> = full
+                .inner()
+                .into_iter()
+                .filter(|(ids, c)| bad(&[full.pos[ids[0]], full.pos[ids[1]], full.pos[ids[2]]], [0; 3], c))
+                .map(|(_, c)| {
+                    [
+                        (c[0][0] + c[1][0] + c[2][0]) / 3.0,
+                        (c[0][1] + c[1][1] + c[2][1]) / 3.0,
+                    ]
+                })
+                .collect();
+            if todo.is_empty() {
+                break;
+            }
+            full.insert_points(&todo, &lift, "test point").unwrap();
+            passes += 1;
+        }
+        assert!(passes >= 5, "{passes} passes: the test should exercise several");
+        assert!(full.pos.len() > 500, "{} vertices", full.pos.len());
+        let bits = |f: &FaceCdt| f.pos.iter().map(|p| p.map(f64::to_bits)).collect::<Vec<_>>();
+        assert_eq!(bits(&fast), bits(&full));
+        let tris = |f: &FaceCdt| f.inner().into_iter().map(|(ids, _)| ids).collect::<Vec<_>>();
+        assert_eq!(tris(&fast), tris(&full));
     }
 }

@@ -294,6 +294,7 @@ pub struct MeshedPair {
 /// Build the B-rep and tessellate both regions.
 pub fn mesh_pair(scene: &Scene, s: &Settings) -> Result<MeshedPair, StlError> {
     scene.validate_for_export().map_err(StlError::BadScene)?;
+    let lap = stage_clock();
     let brep = Brep::build(
         scene,
         &BrepOptions {
@@ -302,7 +303,9 @@ pub fn mesh_pair(scene: &Scene, s: &Settings) -> Result<MeshedPair, StlError> {
         },
     )
     .map_err(|e| StlError::BadScene(format!("exact B-rep: {e}")))?;
+    lap("b-rep");
     let tess = tessellate(&brep, s.tolerance, s.max_edge, s.parallel)?;
+    lap("tessellation");
     let mut dropped_faces = HashSet::new();
     let mut dropped_shells = 0;
     if s.drop_closed_pores {
@@ -326,17 +329,19 @@ pub fn mesh_pair(scene: &Scene, s: &Settings) -> Result<MeshedPair, StlError> {
     })
 }
 
+/// Write region `m`; `text` is the node text of ASCII files (shared by the pair).
 fn write_region(
     w: &mut dyn std::io::Write,
     p: &MeshedPair,
     m: &RegionMesh,
     s: &Settings,
+    text: Option<&write::NodeText>,
 ) -> std::io::Result<()> {
     let f = s.units.factor();
-    if s.binary {
-        write::write_binary(w, &p.tess.nodes, m, f)
-    } else {
-        write::write_ascii(w, &p.tess.nodes, m, f)
+    match text {
+        Some(t) if !s.binary => write::write_ascii_with(w, &p.tess.nodes, t, m, f),
+        _ if s.binary => write::write_binary(w, &p.tess.nodes, m, f),
+        _ => write::write_ascii(w, &p.tess.nodes, m, f),
     }
 }
 
@@ -384,24 +389,35 @@ impl Exporter for StlExporter {
         if !s.clip_to_box {
             return export_unclipped(scene, &s, prefix, out);
         }
+        let lap = stage_clock();
         let exact = foamexport_measure::measure(scene)
             .map_err(|e| PluginError::BadInput(format!("stl: exact measures: {e}")))?;
+        lap("exact measures");
         if s.engine != Engine::Exact {
             return export_manifold(scene, &s, &exact, prefix, out);
         }
         let p = mesh_pair(scene, &s)?;
+        lap("b-rep and tessellation");
         let ft = output_path(prefix, "_fluid.stl");
         let st = output_path(prefix, "_solid.stl");
-        let fp = PendingFile::write_with(&ft, |w| write_region(w, &p, &p.fluid, &s))?;
-        let sp = PendingFile::write_with(&st, |w| write_region(w, &p, &p.solid, &s))?;
-        let outcomes = check_written(
-            scene,
-            &s,
-            &p,
-            &exact,
-            (&ft, fp.temp_path()),
-            (&st, sp.temp_path()),
-        )?;
+        // The checks of the in-memory meshes need no file: they run while the files are
+        // written (the writing is partly single-threaded kernel copies), both files at once.
+        let text = (!s.binary).then(|| write::NodeText::new(&p.tess.nodes, s.units.factor()));
+        let (written, checked) = rayon::join(
+            || {
+                let text = text.as_ref();
+                rayon::join(
+                    || PendingFile::write_with(&ft, |w| write_region(w, &p, &p.fluid, &s, text)),
+                    || PendingFile::write_with(&st, |w| write_region(w, &p, &p.solid, &s, text)),
+                )
+            },
+            || check_meshes(&s, &p, &exact, &ft, &st),
+        );
+        let (fp, sp) = (written.0?, written.1?);
+        let (mf, ms, outcomes) = checked;
+        lap("files written, meshes checked");
+        verify_written((&ft, fp.temp_path()), (&st, sp.temp_path()), &mf, &ms)?;
+        lap("bytes verified");
         refuse_failed(&outcomes)?;
         out.push(fp);
         out.push(sp);
@@ -416,22 +432,28 @@ impl Exporter for StlExporter {
     }
 }
 
-/// Check the pending pair (`(target, temp)` paths) against the exact measures.
-fn check_written(
-    _scene: &Scene,
-    s: &Settings,
-    p: &MeshedPair,
-    exact: &foamexport_measure::UnionMeasures,
-    fluid: (&Path, &Path),
-    solid: (&Path, &Path),
-) -> Result<Vec<CheckOutcome>, PluginError> {
+/// A lap printer for `STL_TIMING=1`: each call prints the seconds since the clock started.
+fn stage_clock() -> impl Fn(&str) {
     let timing = std::env::var_os("STL_TIMING").is_some();
     let clock = std::time::Instant::now();
-    let lap = |what: &str| {
+    move |what: &str| {
         if timing {
             eprintln!("stl timing: {what}: {:.3} s", clock.elapsed().as_secs_f64());
         }
-    };
+    }
+}
+
+/// Check the meshes that the pair's files `fluid`, `solid` (target paths, for the report)
+/// decode to, built in memory (see `check::memory`), against the exact measures. Returns
+/// the two meshes (to verify the written bytes against) and the outcomes.
+fn check_meshes(
+    s: &Settings,
+    p: &MeshedPair,
+    exact: &foamexport_measure::UnionMeasures,
+    fluid: &Path,
+    solid: &Path,
+) -> (check::StlMesh, check::StlMesh, Vec<CheckOutcome>) {
+    let lap = stage_clock();
     // The meshes the files decode to, from memory (see `check::memory`).
     let coords = check::memory::file_coords(&p.tess.nodes, s.units.factor(), s.binary);
     let (class, class_pos) = check::memory::merge_nodes(&coords);
@@ -441,8 +463,6 @@ fn check_written(
         || check::memory::region_stl(&class, &class_pos, &p.solid, s.binary),
     );
     lap("in-memory meshes");
-    verify_written(fluid, solid, &mf, &ms)?;
-    lap("bytes verified");
     let (mut ff, mut fs) = rayon::join(|| check::figures(&mf, false), || check::figures(&ms, false));
     lap("topology");
     let regions = [&p.brep.fluid.faces[..], &p.brep.solid.faces[..]];
@@ -461,12 +481,12 @@ fn check_written(
     let k = s.units.factor();
     let (lo, hi) = check::box_in_file(&b, k, s.binary);
     let mut out = vec![
-        check::manifold_outcome(fluid.0, &ff),
-        check::manifold_outcome(solid.0, &fs),
-        check::periodic_outcome(fluid.0, &mf, lo, hi),
-        check::periodic_outcome(solid.0, &ms, lo, hi),
+        check::manifold_outcome(fluid, &ff),
+        check::manifold_outcome(solid, &fs),
+        check::periodic_outcome(fluid, &mf, lo, hi),
+        check::periodic_outcome(solid, &ms, lo, hi),
     ];
-    out.extend(check::pair_outcomes((fluid.0, &mf, &ff), (solid.0, &ms, &fs)));
+    out.extend(check::pair_outcomes((fluid, &mf, &ff), (solid, &ms, &fs)));
     lap("periodic, interface");
     // Exact volumes: the mesh is inscribed, every point within `tol` of the exact surface,
     // so |V_mesh − V_exact| ≤ tol · A_interface (5 % margin for the area of the mesh vs the
@@ -485,8 +505,8 @@ fn check_written(
         + 1e-12 * exact.box_volume
         + f32_term;
     for (path, fig, vx, extra, name) in [
-        (fluid.0, &ff, vf_exact, dropped, "fluid"),
-        (solid.0, &fs, vs_exact, -dropped, "solid"),
+        (fluid, &ff, vf_exact, dropped, "fluid"),
+        (solid, &fs, vs_exact, -dropped, "solid"),
     ] {
         let vm = fig.volume / k3 + extra;
         let err = vm - vx;
@@ -521,7 +541,7 @@ fn check_written(
             ),
         });
     }
-    Ok(out)
+    (mf, ms, out)
 }
 
 /// The written bytes (staged files `(target, temp)`) must decode to exactly the in-memory

@@ -169,10 +169,18 @@ fn is_tie(d: &[u8], e: i32, ax: f64) -> bool {
 }
 
 /// The text `x y z` of every node (scaled by `s`), concatenated, with offsets: each node is
-/// formatted once instead of once per triangle corner (about six times).
-struct NodeText {
+/// formatted once instead of once per triangle corner (about six times), and once for both
+/// files of a pair.
+pub struct NodeText {
     text: Vec<u8>,
     off: Vec<usize>,
+}
+
+impl NodeText {
+    /// The text of `nodes` (metres) scaled by `s` (the unit factor).
+    pub fn new(nodes: &[P], s: f64) -> Self {
+        node_text(nodes, s)
+    }
 }
 
 fn node_text(nodes: &[P], s: f64) -> NodeText {
@@ -235,10 +243,20 @@ fn facets(buf: &mut Vec<u8>, nodes: &[P], nt: &NodeText, tris: &[(u8, [u32; 3])]
 /// Write `mesh` as ASCII STL with one `solid` per patch. Chunks of facets are formatted in
 /// parallel and written in order, so the bytes do not depend on the thread count.
 pub fn write_ascii(w: &mut dyn Write, nodes: &[P], mesh: &RegionMesh, s: f64) -> std::io::Result<()> {
+    write_ascii_with(w, nodes, &node_text(nodes, s), mesh, s)
+}
+
+/// [`write_ascii`] with the node text `nt` (of `nodes` scaled by `s`) made beforehand.
+pub fn write_ascii_with(
+    w: &mut dyn Write,
+    nodes: &[P],
+    nt: &NodeText,
+    mesh: &RegionMesh,
+    s: f64,
+) -> std::io::Result<()> {
     use rayon::prelude::*;
     const CHUNK: usize = 16_384;
     let tris = &mesh.tris;
-    let nt = node_text(nodes, s);
     let mut i = 0;
     while i < tris.len() {
         let patch = tris[i].0;
@@ -254,7 +272,7 @@ pub fn write_ascii(w: &mut dyn Write, nodes: &[P], mesh: &RegionMesh, s: f64) ->
                 .par_chunks(CHUNK)
                 .map(|c| {
                     let mut buf = Vec::with_capacity(c.len() * 260);
-                    facets(&mut buf, nodes, &nt, c, s);
+                    facets(&mut buf, nodes, nt, c, s);
                     buf
                 })
                 .collect();
