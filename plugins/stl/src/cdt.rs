@@ -7,7 +7,8 @@
 //! inside the face are found by parity: the outer (infinite) face is outside, and crossing
 //! a constraint edge flips inside/outside — the chart's pole is chosen outside the face, so
 //! this holds for any number of loops. Refinement only inserts points strictly inside
-//! triangles of the face (their chart centroid), so constraint edges are never split.
+//! triangles of the face or on their interior edges (a chart centroid, or the midpoint of an
+//! edge that is not a constraint), so constraint edges are never split.
 
 use spade::handles::FixedVertexHandle;
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
@@ -221,16 +222,45 @@ impl FaceCdt {
         Ok(())
     }
 
+    /// Where a bad triangle (local ids, chart vertices) is split: the chart midpoint of its
+    /// longest edge unless that edge is a constraint (a boundary chord, which must not be
+    /// split), else its chart centroid. Why the midpoint: the lattice's triangles that are
+    /// just over the tolerance are split into four well-shaped ones instead of three
+    /// slivers around a centroid, which the refinement then split again (measured, N = 400
+    /// REV at the default tolerance: 525 534 → 494 838 fluid triangles, −5.8 %; with a
+    /// lattice factor of 0.75–1.0 the counts were 507 k–645 k, so 0.85 stays).
+    fn split_point(&self, ids: [usize; 3], c: &[[f64; 2]; 3]) -> [f64; 2] {
+        let centroid = [(c[0][0] + c[1][0] + c[2][0]) / 3.0, (c[0][1] + c[1][1] + c[2][1]) / 3.0];
+        let l2 = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
+        let mut k = 0;
+        for m in 1..3 {
+            if l2(c[m], c[(m + 1) % 3]) > l2(c[k], c[(k + 1) % 3]) {
+                k = m;
+            }
+        }
+        let (a, b) = (ids[k], ids[(k + 1) % 3]);
+        let edge = self
+            .cdt
+            .get_edge_from_neighbors(FixedVertexHandle::from_index(a), FixedVertexHandle::from_index(b));
+        match edge {
+            Some(e) if !self.cdt.is_constraint_edge(e.fix().as_undirected()) => {
+                let (p, q) = (c[k], c[(k + 1) % 3]);
+                [(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0]
+            }
+            _ => centroid,
+        }
+    }
+
     /// Refine: while a triangle is `bad` (given its 3D vertices, their side bits and its
-    /// chart vertices, counter-clockwise), insert its chart centroid (lifted to 3D by
-    /// `lift`). At most `max_passes` passes and `max_points` Steiner points; returns the
+    /// chart vertices, counter-clockwise), insert its [`Self::split_point`] (lifted to 3D
+    /// by `lift`). At most `max_passes` passes and `max_points` Steiner points; returns the
     /// number of bad triangles left.
     ///
     /// `bad` must depend on the triangle alone. Then a pass tests only the triangles made
     /// since the last one: every triangle that an insertion creates has the inserted vertex
     /// as a corner (the point splits its triangle or edge, and each Delaunay flip makes two
     /// triangles on it), so a triangle whose corners are all older than the last pass's test
-    /// was tested then and found good — unless it was bad and survived (its centroid
+    /// was tested then and found good — unless it was bad and survived (its split point
     /// coincided with a vertex), which is why those are re-tested. Same triangles, same
     /// order, same points as testing every triangle every pass; the predicates (`off_plane`
     /// above all) were most of the tessellation time.
@@ -259,10 +289,7 @@ impl FaceCdt {
                 let p = [self.pos[ids[0]], self.pos[ids[1]], self.pos[ids[2]]];
                 let s = [self.sides[ids[0]], self.sides[ids[1]], self.sides[ids[2]]];
                 if bad(&p, s, &c) {
-                    todo.push([
-                        (c[0][0] + c[1][0] + c[2][0]) / 3.0,
-                        (c[0][1] + c[1][1] + c[2][1]) / 3.0,
-                    ]);
+                    todo.push(self.split_point(ids, &c));
                     bad_now.insert(key(ids));
                 }
             }
@@ -324,12 +351,7 @@ mod tests {
                 .inner()
                 .into_iter()
                 .filter(|(ids, c)| bad(&[full.pos[ids[0]], full.pos[ids[1]], full.pos[ids[2]]], [0; 3], c))
-                .map(|(_, c)| {
-                    [
-                        (c[0][0] + c[1][0] + c[2][0]) / 3.0,
-                        (c[0][1] + c[1][1] + c[2][1]) / 3.0,
-                    ]
-                })
+                .map(|(ids, c)| full.split_point(ids, &c))
                 .collect();
             if todo.is_empty() {
                 break;

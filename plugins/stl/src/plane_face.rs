@@ -1,7 +1,7 @@
 //! Planar box-side faces (min sides only; max sides are copies, see `periodic.rs`): a CDT of
 //! the loops (outer + holes) in the side's own two coordinates. No Steiner points are
-//! needed for accuracy (the face is exactly flat); with `max_edge` the chart centroid of any
-//! triangle with a longer edge is inserted.
+//! needed for accuracy (the face is exactly flat); with `max_edge` any triangle with a longer
+//! edge is split (`FaceCdt::refine`: the midpoint of its longest edge, or its centroid).
 
 use crate::cdt::FaceCdt;
 use crate::discretise::{plane_value, Discretised};

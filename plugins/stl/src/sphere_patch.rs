@@ -9,7 +9,8 @@
 //! chart area < 0: the chart reverses orientation w.r.t. the outside view), and among the
 //! valid ones the pole farthest from every boundary node is taken (least distortion).
 //!
-//! Refinement: a triangle is split (chart centroid inserted, lifted exactly onto the
+//! Refinement: a triangle is split (the chart midpoint of its longest edge inserted, or its
+//! chart centroid if that edge is a boundary chord, lifted exactly onto the
 //! sphere) while its exact deviation `r − dist(centre, triangle)` exceeds `tol` (the mesh
 //! is near the sphere), the piece of sphere it stands for strays more than `tol` from it
 //! (`off_plane`: the sphere is near the mesh; issue 5), its longest edge exceeds
