@@ -172,8 +172,8 @@ fn bad(name: &str, value: &str, message: &str) -> StlError {
 
 /// Default tolerance: `5e-3 × mean radius` (metres). The inscribed surface then loses about
 /// 0.5 % of the fluid volume at paper defaults — a few times less than a 32-segment
-/// polyhedral sphere (−2.2 %, NOTES.md §5) — with about 0.7 M triangles per file at N = 400;
-/// `1e-3` would need 3.3 M (about 1 GB of ASCII STL).
+/// polyhedral sphere (−2.2 %, NOTES.md §5) — with about 0.5 M triangles per file at N = 400
+/// (157 MB of ASCII STL); `1e-3` would need about 3 M per file.
 pub fn default_tolerance(scene: &Scene) -> f64 {
     5e-3 * scene.mean_radius()
 }
