@@ -198,14 +198,22 @@ pub fn periodic_pairs_parts(
             shift[2] as f64 * edges[2] - pi[2],
         ];
         let self_image_ok = lex_positive(shift);
+        // Locals, not the captured references: `out.push` writes memory, so the compiler
+        // reloaded `half` and `extra` through their references on every candidate.
+        let (half, extra) = (half, extra);
+        // Lowest j kept: every j (half shell, neighbour cell), j > i (half shell, centre
+        // cell) or j ≥ i with j = i only for a lexicographically positive image (full
+        // shell); the same filter as testing each candidate, hoisted.
+        let j_min = if half && !centre {
+            0
+        } else if !half && self_image_ok {
+            i
+        } else {
+            i + 1
+        };
         for q in &cdata[start[la] as usize..start[lb + 1] as usize] {
             let ju = q.j as usize;
-            let keep = if half {
-                !centre || ju > i
-            } else {
-                ju > i || (ju == i && self_image_ok)
-            };
-            if !keep {
+            if ju < j_min {
                 continue;
             }
             let d = [q.p[0] + off[0], q.p[1] + off[1], q.p[2] + off[2]];
@@ -231,8 +239,18 @@ pub fn periodic_pairs_parts(
     // Distance from coordinate `x` to the (unwrapped) cell interval [g·w, (g+1)·w].
     let gap = |x: f64, g: i64, w: f64| {
         let (lo, hi) = (g as f64 * w, (g + 1) as f64 * w);
-        (lo - x).max(x - hi).max(0.0)
+        // Plain comparisons: `f64::max`'s NaN rules cost extra instructions here.
+        if x < lo {
+            lo - x
+        } else if x > hi {
+            x - hi
+        } else {
+            0.0
+        }
     };
+    // z bounds by multiplication: the rounding differs from a division by an ulp or so,
+    // far inside the pruning margin below, so the same cells are visited.
+    let inv_wz = 1.0 / w[2];
     let scan = |i: usize, out: &mut Vec<PairImage>| {
         let c = cells[i];
         let pi = pos[i];
@@ -257,8 +275,8 @@ pub fn periodic_pairs_parts(
                 continue;
             }
             let h = (cut2 - rxy).sqrt();
-            let z_lo = ifloor((pi[2] - h) / w[2]);
-            let z_hi = ifloor((pi[2] + h) / w[2]);
+            let z_lo = ifloor((pi[2] - h) * inv_wz);
+            let z_hi = ifloor((pi[2] + h) * inv_wz);
             let (cx, sx) = wrap_tables[0][c[0] * (2 * m[0] as usize + 1) + (row[0] + m[0]) as usize];
             let (cy, sy) = wrap_tables[1][c[1] * (2 * m[1] as usize + 1) + (row[1] + m[1]) as usize];
             let base = lin([cx, cy, 0]);
