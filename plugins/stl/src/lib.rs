@@ -329,7 +329,8 @@ pub fn mesh_pair(scene: &Scene, s: &Settings) -> Result<MeshedPair, StlError> {
     })
 }
 
-/// Write region `m`; `text` is the node text of ASCII files (shared by the pair).
+/// Write region `m`: ASCII with `text`, the node text that both files of the pair share, or
+/// binary (`None`).
 fn write_region(
     w: &mut dyn std::io::Write,
     p: &MeshedPair,
@@ -339,9 +340,8 @@ fn write_region(
 ) -> std::io::Result<()> {
     let f = s.units.factor();
     match text {
-        Some(t) if !s.binary => write::write_ascii_with(w, &p.tess.nodes, t, m, f),
-        _ if s.binary => write::write_binary(w, &p.tess.nodes, m, f),
-        _ => write::write_ascii(w, &p.tess.nodes, m, f),
+        Some(t) => write::write_ascii_with(w, &p.tess.nodes, t, m, f),
+        None => write::write_binary(w, &p.tess.nodes, m, f),
     }
 }
 
