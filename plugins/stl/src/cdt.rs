@@ -230,10 +230,6 @@ impl FaceCdt {
     /// REV at the default tolerance: 525 534 → 494 838 fluid triangles, −5.8 %; with a
     /// lattice factor of 0.75–1.0 the counts were 507 k–645 k, so 0.85 stays).
     fn split_point(&self, ids: [usize; 3], c: &[[f64; 2]; 3]) -> [f64; 2] {
-        let centroid = [
-            (c[0][0] + c[1][0] + c[2][0]) / 3.0,
-            (c[0][1] + c[1][1] + c[2][1]) / 3.0,
-        ];
         let l2 = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
         let mut k = 0;
         for m in 1..3 {
@@ -250,7 +246,10 @@ impl FaceCdt {
                 let (p, q) = (c[k], c[(k + 1) % 3]);
                 [(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0]
             }
-            _ => centroid,
+            _ => [
+                (c[0][0] + c[1][0] + c[2][0]) / 3.0,
+                (c[0][1] + c[1][1] + c[2][1]) / 3.0,
+            ],
         }
     }
 

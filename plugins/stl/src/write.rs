@@ -179,40 +179,36 @@ pub struct NodeText {
 impl NodeText {
     /// The text of `nodes` (metres) scaled by `s` (the unit factor).
     pub fn new(nodes: &[P], s: f64) -> Self {
-        node_text(nodes, s)
+        use rayon::prelude::*;
+        let parts: Vec<(Vec<u8>, Vec<usize>)> = nodes
+            .par_chunks(32_768)
+            .map(|c| {
+                let mut rb = ryu::Buffer::new();
+                let mut buf = Vec::with_capacity(c.len() * 66);
+                let mut off = Vec::with_capacity(c.len());
+                for &p in c {
+                    let p = scaled(p, s);
+                    off.push(buf.len());
+                    push_e(&mut buf, p[0], &mut rb);
+                    buf.push(b' ');
+                    push_e(&mut buf, p[1], &mut rb);
+                    buf.push(b' ');
+                    push_e(&mut buf, p[2], &mut rb);
+                }
+                (buf, off)
+            })
+            .collect();
+        let total: usize = parts.iter().map(|p| p.0.len()).sum();
+        let mut text = Vec::with_capacity(total);
+        let mut off = Vec::with_capacity(nodes.len() + 1);
+        for (b, o) in parts {
+            let base = text.len();
+            off.extend(o.into_iter().map(|x| x + base));
+            text.extend_from_slice(&b);
+        }
+        off.push(text.len());
+        NodeText { text, off }
     }
-}
-
-fn node_text(nodes: &[P], s: f64) -> NodeText {
-    use rayon::prelude::*;
-    let parts: Vec<(Vec<u8>, Vec<usize>)> = nodes
-        .par_chunks(32_768)
-        .map(|c| {
-            let mut rb = ryu::Buffer::new();
-            let mut buf = Vec::with_capacity(c.len() * 66);
-            let mut off = Vec::with_capacity(c.len());
-            for &p in c {
-                let p = scaled(p, s);
-                off.push(buf.len());
-                push_e(&mut buf, p[0], &mut rb);
-                buf.push(b' ');
-                push_e(&mut buf, p[1], &mut rb);
-                buf.push(b' ');
-                push_e(&mut buf, p[2], &mut rb);
-            }
-            (buf, off)
-        })
-        .collect();
-    let total: usize = parts.iter().map(|p| p.0.len()).sum();
-    let mut text = Vec::with_capacity(total);
-    let mut off = Vec::with_capacity(nodes.len() + 1);
-    for (b, o) in parts {
-        let base = text.len();
-        off.extend(o.into_iter().map(|x| x + base));
-        text.extend_from_slice(&b);
-    }
-    off.push(text.len());
-    NodeText { text, off }
 }
 
 fn facets(buf: &mut Vec<u8>, nodes: &[P], nt: &NodeText, tris: &[(u8, [u32; 3])], s: f64) {
@@ -243,7 +239,7 @@ fn facets(buf: &mut Vec<u8>, nodes: &[P], nt: &NodeText, tris: &[(u8, [u32; 3])]
 /// Write `mesh` as ASCII STL with one `solid` per patch. Chunks of facets are formatted in
 /// parallel and written in order, so the bytes do not depend on the thread count.
 pub fn write_ascii(w: &mut dyn Write, nodes: &[P], mesh: &RegionMesh, s: f64) -> std::io::Result<()> {
-    write_ascii_with(w, nodes, &node_text(nodes, s), mesh, s)
+    write_ascii_with(w, nodes, &NodeText::new(nodes, s), mesh, s)
 }
 
 /// [`write_ascii`] with the node text `nt` (of `nodes` scaled by `s`) made beforehand.
