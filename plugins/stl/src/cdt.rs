@@ -134,56 +134,7 @@ impl FaceCdt {
     /// Triangles inside the face, counter-clockwise in the chart (local vertex indices),
     /// with their chart positions.
     pub fn inner(&self) -> Vec<([usize; 3], [[f64; 2]; 3])> {
-        let nf = self.cdt.num_all_faces();
-        let mut state = vec![0u8; nf]; // 0 unknown, 1 outside, 2 inside
-        let mut stack = Vec::new();
-        for e in self.cdt.convex_hull() {
-            let inner = if e.face().is_outer() {
-                e.rev().face()
-            } else {
-                e.face()
-            };
-            if let Some(f) = inner.as_inner() {
-                let s = if self.cdt.is_constraint_edge(e.fix().as_undirected()) {
-                    2
-                } else {
-                    1
-                };
-                if state[f.fix().index()] == 0 {
-                    state[f.fix().index()] = s;
-                    stack.push(f.fix());
-                }
-            }
-        }
-        while let Some(f) = stack.pop() {
-            let s = state[f.index()];
-            for e in self.cdt.face(f).adjacent_edges() {
-                let Some(nb) = e.rev().face().as_inner() else {
-                    continue;
-                };
-                let ni = nb.fix().index();
-                if state[ni] != 0 {
-                    continue;
-                }
-                let flip = self.cdt.is_constraint_edge(e.fix().as_undirected());
-                state[ni] = if flip { 3 - s } else { s };
-                stack.push(nb.fix());
-            }
-        }
-        self.cdt
-            .inner_faces()
-            .filter(|f| state[f.fix().index()] == 2)
-            .map(|f| {
-                let v = f.vertices();
-                let ids = [v[0].fix().index(), v[1].fix().index(), v[2].fix().index()];
-                let pts = [
-                    [v[0].position().x, v[0].position().y],
-                    [v[1].position().x, v[1].position().y],
-                    [v[2].position().x, v[2].position().y],
-                ];
-                (ids, pts)
-            })
-            .collect()
+        parity_faces(&self.cdt, true)
     }
 
     /// Insert Steiner points `pts` (chart positions strictly inside the face, away from its
@@ -308,6 +259,65 @@ impl FaceCdt {
         }
         Ok(left)
     }
+}
+
+/// The triangles of `cdt` on one side of its constraints, counter-clockwise in the chart
+/// (vertex indices), with their chart positions: by parity, a triangle on the convex hull is
+/// inside when its hull edge is a constraint and outside otherwise, and crossing a constraint
+/// flips inside and outside. `inside` picks which set.
+pub(crate) fn parity_faces(
+    cdt: &ConstrainedDelaunayTriangulation<Point2<f64>>,
+    inside: bool,
+) -> Vec<([usize; 3], [[f64; 2]; 3])> {
+    let nf = cdt.num_all_faces();
+    let mut state = vec![0u8; nf]; // 0 unknown, 1 outside, 2 inside
+    let mut stack = Vec::new();
+    for e in cdt.convex_hull() {
+        let inner = if e.face().is_outer() {
+            e.rev().face()
+        } else {
+            e.face()
+        };
+        if let Some(f) = inner.as_inner() {
+            let s = if cdt.is_constraint_edge(e.fix().as_undirected()) {
+                2
+            } else {
+                1
+            };
+            if state[f.fix().index()] == 0 {
+                state[f.fix().index()] = s;
+                stack.push(f.fix());
+            }
+        }
+    }
+    while let Some(f) = stack.pop() {
+        let s = state[f.index()];
+        for e in cdt.face(f).adjacent_edges() {
+            let Some(nb) = e.rev().face().as_inner() else {
+                continue;
+            };
+            let ni = nb.fix().index();
+            if state[ni] != 0 {
+                continue;
+            }
+            let flip = cdt.is_constraint_edge(e.fix().as_undirected());
+            state[ni] = if flip { 3 - s } else { s };
+            stack.push(nb.fix());
+        }
+    }
+    cdt.inner_faces()
+        .filter(|f| state[f.fix().index()] == if inside { 2 } else { 1 })
+        .map(|f| {
+            let v = f.vertices();
+            let ids = [v[0].fix().index(), v[1].fix().index(), v[2].fix().index()];
+            let pts = [
+                [v[0].position().x, v[0].position().y],
+                [v[1].position().x, v[1].position().y],
+                [v[2].position().x, v[2].position().y],
+            ];
+            (ids, pts)
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -40,6 +40,7 @@ mod geom;
 pub mod manifold_cpp;
 pub mod manifold_engine;
 mod manifold_export;
+pub mod manifold_solid;
 pub mod manifold_weld;
 mod periodic;
 mod plane_face;

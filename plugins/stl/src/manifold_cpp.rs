@@ -134,7 +134,7 @@ pub fn unit_sphere_cpp(segments: u32) -> Result<(Manifold, f64, f64), StlError> 
 pub fn mesh_pair_cpp(scene: &Scene, segments: u32) -> Result<ManifoldPair, StlError> {
     scene.validate_for_export().map_err(StlError::BadScene)?;
     let (unit, k, dev) = unit_sphere_cpp(segments)?;
-    let balls = instance_balls(scene);
+    let balls = instance_balls(scene, 1.0 + dev);
     let b = &scene.periodic_box;
     // The library works in a frame centred on the box: its f32 output then rounds at most
     // half an ulp of edge/2 (not of the largest box coordinate).

@@ -99,10 +99,17 @@ pub fn parse_segments(v: Option<&str>) -> Result<u32, StlError> {
     Ok(n)
 }
 
-/// Centres and radii (metres) of the scene spheres and their periodic images whose balls
-/// properly meet the closed box: for each shift in {−1,0,1}³, the shifted centre's distance
-/// from the box is below the radius.
-pub fn instance_balls(scene: &Scene) -> Vec<(P, f64)> {
+/// Centres and radii (metres) of the scene spheres and their periodic images that properly
+/// meet the closed box when their radius is scaled by `reach` (≥ 1): for each shift in
+/// {−1,0,1}³, the shifted centre's distance from the box is below `reach × radius`. The
+/// radii returned are the scene's.
+///
+/// Why `reach`: a polyhedral sphere reaches out to its circumradius, `k·r_out·r` > r. With
+/// `reach = 1` an image whose exact ball stays just outside the box was left out while its
+/// partner's polyhedron poked through the opposite side, so that side had nodes with no
+/// periodic partner (measured: 5 of 8 paper-default N = 100 REVs, caps of 0.1–4 % of the box
+/// edge on one side only). The engines pass `1 + δ`, δ ≥ k·r_out − 1 their deviation bound.
+pub fn instance_balls(scene: &Scene, reach: f64) -> Vec<(P, f64)> {
     let b = &scene.periodic_box;
     let mut out = Vec::new();
     for s in &scene.spheres {
@@ -124,7 +131,8 @@ pub fn instance_balls(scene: &Scene) -> Vec<(P, f64)> {
                         };
                         d2 += d * d;
                     }
-                    if d2 < s.radius * s.radius {
+                    let r = reach * s.radius;
+                    if d2 < r * r {
                         out.push((c, s.radius));
                     }
                 }
@@ -264,7 +272,7 @@ pub(crate) fn snap_f64(scene: &Scene) -> [f64; 3] {
 fn polyhedral_union(scene: &Scene, segments: u32) -> Result<(Manifold, usize, f64, f64, f64), StlError> {
     scene.validate_for_export().map_err(StlError::BadScene)?;
     let (unit, k, dev) = unit_sphere(segments);
-    let balls = instance_balls(scene);
+    let balls = instance_balls(scene, 1.0 + dev);
     let leaves: Vec<CsgNode> = balls
         .iter()
         .map(|&(c, r)| {

@@ -41,18 +41,33 @@ pub(crate) fn export_manifold(
         _ => manifold_engine::mesh_pair_manifold(scene, s.segments)?,
     };
     let mut welded = raw.clone();
-    manifold_weld::weld_pair(&mut welded.fluid, &mut welded.solid, scene);
-    let (files, outcomes) = stage_manifold(scene, s, &welded, exact, prefix, None)?;
-    let (files, outcomes) = match outcomes.iter().find(|o| !o.passed) {
-        None => (files, outcomes),
-        Some(bad) => {
-            let why = format!(
-                "the weld of the two Booleans failed {} on {}",
-                bad.name,
-                bad.file.display()
-            );
-            drop(files);
-            stage_manifold(scene, s, &raw, exact, prefix, Some(&why))?
+    let weld = manifold_weld::weld_pair(
+        &mut welded.fluid,
+        &mut welded.solid,
+        scene,
+        raw.coord_rounding_rel,
+    );
+    let failure = match weld {
+        Err(e) => Some(format!("the weld failed: {e}")),
+        Ok(()) => None,
+    };
+    let (files, outcomes) = match failure {
+        Some(why) => stage_manifold(scene, s, &raw, exact, prefix, Some(&why))?,
+        None => {
+            let (files, outcomes) = stage_manifold(scene, s, &welded, exact, prefix, None)?;
+            match outcomes.iter().find(|o| !o.passed) {
+                None => (files, outcomes),
+                Some(bad) => {
+                    let why = format!(
+                        "the welded pair failed {} on {}: {}",
+                        bad.name,
+                        bad.file.display(),
+                        bad.message
+                    );
+                    drop(files);
+                    stage_manifold(scene, s, &raw, exact, prefix, Some(&why))?
+                }
+            }
         }
     };
     refuse_failed(&outcomes)?;

@@ -1,23 +1,26 @@
-//! Welding the manifold engine's pair to the periodic, shared-interface form the default
-//! engine has by construction.
+//! Welding the manifold engine's fluid to the periodic form the default engine has by
+//! construction, and the solid made from it.
 //!
-//! Manifold computes F = union ∩ box and S = box − union as two Booleans on rounded
-//! coordinates: the cut of an image sphere at x = L is the cut of the same polyhedral sphere
-//! at x = 0, translated, and the interface of S is that of F, but each copy carries its own
-//! rounding (measured: N = 20, every side node has a partner, the transverse coordinates
-//! differ in the last bits). Welding moves every such node onto its partner:
+//! Manifold computes F = union ∩ box on rounded coordinates: the cut of an image sphere at
+//! x = L is the cut of the same polyhedral sphere at x = 0, translated, but each copy carries
+//! its own rounding (measured: N = 20, every side node has a partner, the transverse
+//! coordinates differ in the last bits). Welding moves every such node onto its partner:
 //! 1. on each axis in turn, a node on the max plane takes the two transverse coordinates of
 //!    the node on the min plane within `WELD_REL × edge` (in the order x, y, z, so the nodes
 //!    on the box edges end up equal on all four parallel edges);
-//! 2. every node of S within that distance of a node of F takes F's coordinates;
-//! 3. each max side's triangles are replaced by the min side's, translated, and S's interface
-//!    triangles by F's, reversed: the two Booleans triangulate the same polygons
-//!    independently (N = 20: same node sets after 1–2, different triangles).
+//! 2. each max side's triangles are replaced by the min side's, translated: the Boolean
+//!    triangulates the two congruent polygons independently (N = 20: same node sets after 1,
+//!    different triangles);
+//! 3. S is built from F ([`crate::manifold_solid`]): F's interface reversed and the rest of
+//!    each box side. (Welding Manifold's own S = box − union to F failed on 2 of 8
+//!    paper-default N = 100 REVs: its interface had a node F's lacks.)
 //!
-//! A node moves by at most `WELD_REL × edge` (1e-9 of the box edge, the engine's
-//! plane-snapping distance): far below the polyhedral spheres' own deviation from the exact
-//! ones. A node without a partner is left where it is and a patch that needs it is not
-//! copied; the periodic and interface checks then report the pair.
+//! Every side node has a partner because the polyhedral spheres' instances are chosen by
+//! their polyhedral reach ([`crate::manifold_engine::instance_balls`]). A node moves by at
+//! most `WELD_REL × edge` (1e-9 of the box edge, the engine's plane-snapping distance): far
+//! below the polyhedral spheres' own deviation from the exact ones. A node without a partner
+//! is left where it is and a patch that needs it is not copied; the periodic check then
+//! reports the pair.
 
 use crate::geom::P;
 use crate::manifold_engine::RegionNodes;
@@ -72,11 +75,100 @@ impl Grid {
     }
 }
 
-/// Step 1 on one region: max-plane nodes take their min-plane partners' transverse
+/// Nodes on plane `from` of `axis` with no partner within `eps` on plane `to` get one there.
+/// Why: where the side's boundary is straight, Manifold drops the node on one side only
+/// (measured, N = 400 seed 1: three nodes, each exactly on a boundary segment of the other
+/// side). The partner is inserted into that segment (within `on_segment` of it, farther
+/// than `eps` from its ends), splitting every triangle on the segment; a node with no such segment is left
+/// alone, and the periodic check then reports it.
+fn insert_partners(r: &mut RegionNodes, axis: usize, from: f64, to: f64, eps: f64, on_segment: f64) {
+    let (i, j) = ((axis + 1) % 3, (axis + 2) % 3);
+    let t2 = |p: &P| [p[i], p[j]];
+    let grid = Grid::new(
+        eps,
+        r.nodes
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p[axis] == to)
+            .map(|(k, p)| (k, t2(p).to_vec())),
+    );
+    let lonely: Vec<usize> = (0..r.nodes.len())
+        .filter(|&k| r.nodes[k][axis] == from)
+        .filter(|&k| {
+            grid.nearest(&t2(&r.nodes[k]), |m| t2(&r.nodes[m]).to_vec())
+                .is_none()
+        })
+        .collect();
+    if lonely.is_empty() {
+        return;
+    }
+    // The interface's boundary segments on plane `to`.
+    let mut segs: Vec<[u32; 2]> = r
+        .mesh
+        .tris
+        .iter()
+        .filter(|(patch, _)| *patch == 0)
+        .flat_map(|(_, t)| [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]])
+        .filter(|e| e.iter().all(|&v| r.nodes[v as usize][axis] == to))
+        .map(|e| [e[0].min(e[1]), e[0].max(e[1])])
+        .collect();
+    segs.sort_unstable();
+    segs.dedup();
+    for k in lonely {
+        let q = t2(&r.nodes[k]);
+        let near = |s: &[u32; 2]| -> Option<f64> {
+            let (a, b) = (t2(&r.nodes[s[0] as usize]), t2(&r.nodes[s[1] as usize]));
+            let u = [b[0] - a[0], b[1] - a[1]];
+            let len2 = u[0] * u[0] + u[1] * u[1];
+            let t = ((q[0] - a[0]) * u[0] + (q[1] - a[1]) * u[1]) / len2;
+            let d = ((a[0] + t * u[0] - q[0]).powi(2) + (a[1] + t * u[1] - q[1]).powi(2)).sqrt();
+            let len = len2.sqrt();
+            (len2 > 0.0 && d <= on_segment && t * len > eps && (1.0 - t) * len > eps).then_some(d)
+        };
+        let best = segs
+            .iter()
+            .enumerate()
+            .filter_map(|(si, s)| near(s).map(|d| (d, si)))
+            .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        let Some((_, si)) = best else {
+            continue;
+        };
+        let [a, b] = segs[si];
+        let mut p = r.nodes[k];
+        p[axis] = to;
+        r.nodes.push(p);
+        let m = (r.nodes.len() - 1) as u32;
+        segs[si] = [a, m];
+        segs.push([m, b]);
+        split_edge(&mut r.mesh.tris, a, b, m);
+    }
+    r.mesh.tris.sort_by_key(|t| t.0);
+}
+
+/// Split every triangle with edge {a, b} at node `m` (on that edge), keeping orientation.
+fn split_edge(tris: &mut Vec<(u8, [u32; 3])>, a: u32, b: u32, m: u32) {
+    let mut extra = Vec::new();
+    for (patch, t) in tris.iter_mut() {
+        for k in 0..3 {
+            let (x, y, z) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+            if (x, y) == (a, b) || (x, y) == (b, a) {
+                *t = [x, m, z];
+                extra.push((*patch, [m, y, z]));
+                break;
+            }
+        }
+    }
+    tris.extend(extra);
+}
+
+/// Step 1 on one region: partners inserted where one side lacks them
+/// ([`insert_partners`]), then max-plane nodes take their min-plane partners' transverse
 /// coordinates.
-fn weld_periodic(r: &mut RegionNodes, lo: P, hi: P, eps: f64) {
+fn weld_periodic(r: &mut RegionNodes, lo: P, hi: P, eps: f64, on_segment: f64) {
     for axis in 0..3 {
         let (i, j) = ((axis + 1) % 3, (axis + 2) % 3);
+        insert_partners(r, axis, lo[axis], hi[axis], eps, on_segment);
+        insert_partners(r, axis, hi[axis], lo[axis], eps, on_segment);
         let grid = Grid::new(
             eps,
             r.nodes
@@ -95,16 +187,6 @@ fn weld_periodic(r: &mut RegionNodes, lo: P, hi: P, eps: f64) {
                 r.nodes[k][i] = q[i];
                 r.nodes[k][j] = q[j];
             }
-        }
-    }
-}
-
-/// Step 2: every node of `solid` within `eps` of a node of `fluid` takes its coordinates.
-fn weld_to(solid: &mut RegionNodes, fluid: &RegionNodes, eps: f64) {
-    let grid = Grid::new(eps, fluid.nodes.iter().enumerate().map(|(k, p)| (k, p.to_vec())));
-    for p in solid.nodes.iter_mut() {
-        if let Some(m) = grid.nearest(p, |m| fluid.nodes[m].to_vec()) {
-            *p = fluid.nodes[m];
         }
     }
 }
@@ -158,22 +240,27 @@ fn patch_tris(r: &RegionNodes, patch: u8) -> Vec<[u32; 3]> {
         .collect()
 }
 
-/// Weld the manifold engine's pair in place (module docs): node welds, then each max side's
-/// triangles become the min side's, translated (the Booleans triangulate congruent side
-/// polygons independently), and S's interface becomes F's, reversed. A patch whose copy
-/// lacks a partner node stays as Manifold made it; the checks then report the pair.
-pub fn weld_pair(fluid: &mut RegionNodes, solid: &mut RegionNodes, scene: &foamexport_api::Scene) {
+/// Weld the manifold engine's pair in place (module docs): F's max-side nodes take their
+/// min-side partners' coordinates and each max side of F becomes its min side, translated;
+/// then S is rebuilt from F ([`crate::manifold_solid`]). An error says why S could not be
+/// built; `solid` is then unchanged and the caller keeps the Booleans' own pair.
+pub fn weld_pair(
+    fluid: &mut RegionNodes,
+    solid: &mut RegionNodes,
+    scene: &foamexport_api::Scene,
+    coord_rounding_rel: f64,
+) -> Result<(), String> {
     let b = &scene.periodic_box;
     let lo = b.origin;
     let hi = [0, 1, 2].map(|a| b.origin[a] + b.edges[a]);
     let eps = WELD_REL * b.min_edge();
-    weld_periodic(fluid, lo, hi, eps);
-    weld_to(solid, fluid, eps);
-    weld_periodic(solid, lo, hi, eps);
+    // A dropped node lies on the other side's segment within the engine's own rounding (f32
+    // for the C++ library: measured, N = 100 seed 2, off by a few f32 ulps).
+    let on_segment = eps.max(4.0 * coord_rounding_rel * b.edges.iter().cloned().fold(0.0, f64::max));
+    weld_periodic(fluid, lo, hi, eps, on_segment);
     copy_sides(fluid, hi);
-    let iface = patch_tris(fluid, 0);
-    copy_patch(&iface, &fluid.nodes, solid, 0, |p| bits(p, &[0, 1, 2]), |_| true);
-    copy_sides(solid, hi);
+    *solid = crate::manifold_solid::solid_from_fluid(fluid, lo, hi)?;
+    Ok(())
 }
 
 /// Each max side of `r` takes its min side's triangles, translated and reversed.

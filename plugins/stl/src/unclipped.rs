@@ -39,9 +39,10 @@ pub struct UnclippedExact {
 }
 
 /// The instance balls of `scene` in a periodic box with a margin of three largest radii on
-/// every side, so that no ball reaches another ball's periodic image.
-fn isolated_instances(scene: &Scene) -> Scene {
-    let balls = instance_balls(scene);
+/// every side, so that no ball reaches another ball's periodic image. The same instances as
+/// the polyhedral union whose relative deviation bound is `dev` (reach 1 + `dev`).
+fn isolated_instances(scene: &Scene, dev: f64) -> Scene {
+    let balls = instance_balls(scene, 1.0 + dev);
     let r_max = balls.iter().map(|b| b.1).fold(0.0, f64::max);
     let b = &scene.periodic_box;
     let margin = 3.0 * r_max;
@@ -60,10 +61,10 @@ fn isolated_instances(scene: &Scene) -> Scene {
 
 /// Exact volume, area and polyhedral volume bound of the unclipped union at `segments`.
 pub fn exact(scene: &Scene, segments: u32) -> Result<UnclippedExact, StlError> {
-    let big = isolated_instances(scene);
+    let (_, _, dev) = unit_sphere(segments);
+    let big = isolated_instances(scene, dev);
     let m = foamexport_measure::measure(&big)
         .map_err(|e| StlError::BadScene(format!("exact measures of the unclipped union: {e}")))?;
-    let (_, _, dev) = unit_sphere(segments);
     let bound_m3 = big
         .spheres
         .iter()

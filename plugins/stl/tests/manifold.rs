@@ -80,35 +80,54 @@ fn small_scene_manifold_engine() {
     }
 }
 
-/// On random scenes every manifold-engine export succeeds; its periodic and interface checks
-/// either hold for real (the weld succeeded; the standalone check agrees) or are marked not
-/// applicable with the weld's failure named (the unwelded pair was written).
-#[test]
-fn welded_or_honestly_unwelded() {
-    let mut welded = 0;
-    for seed in 1..=6 {
-        let dir = tempfile::tempdir().unwrap();
-        let sc = random_scene(25, seed, 1e-3, 0.14e-3);
-        let (f, s, o) = export(&sc, &opts(&[("stl-engine", "manifold")]), dir.path(), "w");
-        assert!(o.iter().all(|x| x.passed), "seed {seed}: a check failed");
-        let marked = o.iter().any(|x| x.message.contains("not applicable"));
-        let c = foamexport_stl::StlExporter
-            .check(&[f, s], &ExportOptions::default())
-            .unwrap();
-        let standalone = ["stl-periodic", "stl-interface"]
-            .iter()
-            .all(|n| c.iter().filter(|x| x.name == *n).all(|x| x.passed));
-        if marked {
-            assert!(o
-                .iter()
-                .any(|x| x.message.contains("the weld of the two Booleans failed")));
-        } else {
-            assert!(standalone, "seed {seed}: welded pair fails the standalone check");
-            welded += 1;
-        }
+/// Export `sc` with the manifold engine and require the welded pair: every check passed,
+/// none marked not applicable, and the standalone check (which does not know the engine)
+/// finds opposite sides congruent and the interface shared.
+fn assert_welded(sc: &foamexport_api::Scene, what: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let (f, s, o) = export(sc, &opts(&[("stl-engine", "manifold")]), dir.path(), "w");
+    assert!(o.iter().all(|x| x.passed), "{what}: a check failed");
+    if let Some(x) = o.iter().find(|x| x.message.contains("not applicable")) {
+        panic!("{what}: not welded: {}", x.message);
     }
-    println!("welded {welded} of 6");
-    assert!(welded > 0, "the weld never succeeded");
+    let c = foamexport_stl::StlExporter
+        .check(&[f, s], &ExportOptions::default())
+        .unwrap();
+    for x in &c {
+        assert!(x.passed, "{what}: standalone {} fails: {}", x.name, x.message);
+    }
+    for name in ["stl-periodic", "stl-interface"] {
+        assert!(c.iter().any(|x| x.name == name), "{what}: no standalone {name}");
+    }
+}
+
+/// On random scenes the manifold engine's pair is always welded.
+#[test]
+fn random_scenes_are_welded() {
+    for seed in 1..=6 {
+        assert_welded(&random_scene(25, seed, 1e-3, 0.14e-3), &format!("seed {seed}"));
+    }
+}
+
+/// Paper-default REVs on which the weld once failed, one per cause: N = 100 seed 2 (an image
+/// whose polyhedral cap alone cut the box was left out), seed 6 (the second Boolean's
+/// interface had a node the first one lacks) and N = 400 seed 1 (Manifold dropped a node of a
+/// straight side boundary on one side only).
+#[test]
+fn former_weld_failures_are_welded() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    for name in [
+        "fixtures/geo/rev100_seed2.txt",
+        "fixtures/stl/weld/rev100_seed6.txt",
+        "fixtures/stl/weld/rev400_seed1.txt",
+    ] {
+        let path = root.join(name);
+        let bytes = std::fs::read(&path).unwrap();
+        let sc =
+            foamexport_text::text_format::parse_text(&path, &bytes, &foamexport_api::ReadOptions::default())
+                .unwrap();
+        assert_welded(&sc, name);
+    }
 }
 
 #[test]

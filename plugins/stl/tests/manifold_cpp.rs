@@ -69,6 +69,9 @@ mod with_cpp {
         let welded = !oc.iter().any(|x| x.message.contains("not applicable"));
         let welded_rust = !or.iter().any(|x| x.message.contains("not applicable"));
         println!("{name}: welded: manifold-cpp {welded}, manifold {welded_rust}");
+        if let Some(x) = oc.iter().find(|x| x.message.contains("not applicable")) {
+            println!("{name}: manifold-cpp {}: {}", x.name, x.message);
+        }
         if welded {
             for n in ["stl-periodic", "stl-interface"] {
                 assert!(c.iter().filter(|x| x.name == n).all(|x| x.passed), "{name}: {n}");
@@ -102,6 +105,31 @@ mod with_cpp {
             welded += both_engines(&sc, &format!("random-{seed}"), &[]) as usize;
         }
         println!("welded {welded} of 3");
+        assert_eq!(welded, 3, "a C++ manifold-engine pair was not welded");
+    }
+
+    /// Two of the REVs on which the weld once failed (`fixtures/stl/weld/README.md`) are
+    /// welded with the C++ library too.
+    #[test]
+    fn former_weld_failures_cpp() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        for name in [
+            "fixtures/geo/rev100_seed2.txt",
+            "fixtures/stl/weld/rev100_seed6.txt",
+        ] {
+            let path = root.join(name);
+            let bytes = std::fs::read(&path).unwrap();
+            let sc = foamexport_text::text_format::parse_text(
+                &path,
+                &bytes,
+                &foamexport_api::ReadOptions::default(),
+            )
+            .unwrap();
+            assert!(
+                both_engines(&sc, "rev", &[]),
+                "{name}: the C++ pair was not welded"
+            );
+        }
     }
 
     #[test]
