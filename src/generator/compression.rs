@@ -151,6 +151,7 @@ fn relax_with(
         max_iter: opts.max_iter_per_relax,
         precondition,
         local: opts.local_rounds,
+        memory: super::minimise::memory_for(sys.pos.len()),
         ..MinOptions::default()
     };
     let method = if rel_tol <= 1e-4 && rel_tol > 0.0 {

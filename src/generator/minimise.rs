@@ -38,10 +38,32 @@ impl Default for MinOptions {
             abs_tol: 1e-12,
             max_iter: 100_000,
             max_step: 0.1,
-            memory: 10,
+            memory: MEMORY,
             precondition: true,
             local: false,
         }
+    }
+}
+
+/// L-BFGS memory of the compression's relaxations below [`LARGE_SCENE_BUBBLES`] bubbles.
+pub const MEMORY: usize = 10;
+/// L-BFGS memory from [`LARGE_SCENE_BUBBLES`] bubbles on. Why: there the rearrangement's
+/// iteration count hardly depends on the memory (N = 20 000, seeds 1–6, one thread, whole
+/// runs: 20 621 / 20 868 / 21 217 iterations in all with memory 10 / 5 / 3), while the
+/// two-loop recursion's 4m passes over the 3N coordinates are ~20 % of an iteration at
+/// memory 10; the runs took 222 / 180 / 164 s. At N = 4 000 (seeds 1–6) memory 5 and 10
+/// took the same time (16.7 s in all), so smaller scenes keep [`MEMORY`] and their outputs.
+pub const LARGE_SCENE_MEMORY: usize = 3;
+/// Scenes of at least this many bubbles relax with [`LARGE_SCENE_MEMORY`] (the local rounds'
+/// threshold, [`super::local::LOCAL_MIN_BUBBLES`]).
+pub const LARGE_SCENE_BUBBLES: usize = super::local::LOCAL_MIN_BUBBLES;
+
+/// The L-BFGS memory for a scene of `n` bubbles ([`MEMORY`], [`LARGE_SCENE_MEMORY`]).
+pub fn memory_for(n: usize) -> usize {
+    if n >= LARGE_SCENE_BUBBLES {
+        LARGE_SCENE_MEMORY
+    } else {
+        MEMORY
     }
 }
 
