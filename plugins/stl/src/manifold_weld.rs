@@ -79,8 +79,8 @@ impl Grid {
 /// Why: where the side's boundary is straight, Manifold drops the node on one side only
 /// (measured, N = 400 seed 1: three nodes, each exactly on a boundary segment of the other
 /// side). The partner is inserted into that segment (within `on_segment` of it, farther
-/// than `eps` from its ends), splitting every triangle on the segment; a node with no such segment is left
-/// alone, and the periodic check then reports it.
+/// than `eps` from its ends), splitting every triangle on the segment; a node with no such
+/// segment is left alone, and the periodic check then reports it.
 fn insert_partners(r: &mut RegionNodes, axis: usize, from: f64, to: f64, eps: f64, on_segment: f64) {
     let (i, j) = ((axis + 1) % 3, (axis + 2) % 3);
     let t2 = |p: &P| [p[i], p[j]];
