@@ -115,18 +115,12 @@ fn random_scenes_are_welded() {
 /// straight side boundary on one side only).
 #[test]
 fn former_weld_failures_are_welded() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     for name in [
         "fixtures/geo/rev100_seed2.txt",
         "fixtures/stl/weld/rev100_seed6.txt",
         "fixtures/stl/weld/rev400_seed1.txt",
     ] {
-        let path = root.join(name);
-        let bytes = std::fs::read(&path).unwrap();
-        let sc =
-            foamexport_text::text_format::parse_text(&path, &bytes, &foamexport_api::ReadOptions::default())
-                .unwrap();
-        assert_welded(&sc, name);
+        assert_welded(&fixture_scene(name), name);
     }
 }
 

@@ -112,19 +112,11 @@ mod with_cpp {
     /// welded with the C++ library too.
     #[test]
     fn former_weld_failures_cpp() {
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
         for name in [
             "fixtures/geo/rev100_seed2.txt",
             "fixtures/stl/weld/rev100_seed6.txt",
         ] {
-            let path = root.join(name);
-            let bytes = std::fs::read(&path).unwrap();
-            let sc = foamexport_text::text_format::parse_text(
-                &path,
-                &bytes,
-                &foamexport_api::ReadOptions::default(),
-            )
-            .unwrap();
+            let sc = fixture_scene(name);
             assert!(
                 both_engines(&sc, "rev", &[]),
                 "{name}: the C++ pair was not welded"

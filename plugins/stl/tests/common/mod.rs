@@ -6,6 +6,15 @@ use foamexport_api::{
 };
 use std::path::{Path, PathBuf};
 
+/// A scene in our text format from the repository's `fixtures/` (`name` relative to the
+/// repository root).
+pub fn fixture_scene(name: &str) -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(name);
+    let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    foamexport_text::text_format::parse_text(&path, &bytes, &foamexport_api::ReadOptions::default())
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
 /// The fixed 5-sphere scene in a 1 mm box: spheres crossing sides, edges and a corner.
 pub fn small_scene() -> Scene {
     let mm = 1e-3;
