@@ -41,19 +41,13 @@ pub(crate) fn export_manifold(
         _ => manifold_engine::mesh_pair_manifold(scene, s.segments)?,
     };
     let mut welded = raw.clone();
-    let weld = manifold_weld::weld_pair(
-        &mut welded.fluid,
-        &mut welded.solid,
-        scene,
-        raw.coord_rounding_rel,
-    );
-    let failure = match weld {
-        Err(e) => Some(format!("the weld failed: {e}")),
-        Ok(()) => None,
-    };
-    let (files, outcomes) = match failure {
-        Some(why) => stage_manifold(scene, s, &raw, exact, prefix, Some(&why))?,
-        None => {
+    let (files, outcomes) = match manifold_weld::weld_pair(&mut welded.fluid, scene, raw.coord_rounding_rel) {
+        Err(e) => {
+            let why = format!("the weld failed: {e}");
+            stage_manifold(scene, s, &raw, exact, prefix, Some(&why))?
+        }
+        Ok(solid) => {
+            welded.solid = solid;
             let (files, outcomes) = stage_manifold(scene, s, &welded, exact, prefix, None)?;
             match outcomes.iter().find(|o| !o.passed) {
                 None => (files, outcomes),

@@ -240,16 +240,15 @@ fn patch_tris(r: &RegionNodes, patch: u8) -> Vec<[u32; 3]> {
         .collect()
 }
 
-/// Weld the manifold engine's pair in place (module docs): F's max-side nodes take their
+/// Weld the manifold engine's fluid in place (module docs): F's max-side nodes take their
 /// min-side partners' coordinates and each max side of F becomes its min side, translated;
-/// then S is rebuilt from F ([`crate::manifold_solid`]). An error says why S could not be
-/// built; `solid` is then unchanged and the caller keeps the Booleans' own pair.
+/// then S is built from F ([`crate::manifold_solid`]) and returned. An error says why S
+/// could not be built; the caller then keeps the Booleans' own pair.
 pub fn weld_pair(
     fluid: &mut RegionNodes,
-    solid: &mut RegionNodes,
     scene: &foamexport_api::Scene,
     coord_rounding_rel: f64,
-) -> Result<(), String> {
+) -> Result<RegionNodes, String> {
     let b = &scene.periodic_box;
     let lo = b.origin;
     let hi = [0, 1, 2].map(|a| b.origin[a] + b.edges[a]);
@@ -259,8 +258,7 @@ pub fn weld_pair(
     let on_segment = eps.max(4.0 * coord_rounding_rel * b.edges.iter().cloned().fold(0.0, f64::max));
     weld_periodic(fluid, lo, hi, eps, on_segment);
     copy_sides(fluid, hi);
-    *solid = crate::manifold_solid::solid_from_fluid(fluid, lo, hi)?;
-    Ok(())
+    crate::manifold_solid::solid_from_fluid(fluid, lo, hi)
 }
 
 /// Each max side of `r` takes its min side's triangles, translated and reversed.
