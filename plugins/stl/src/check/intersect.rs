@@ -2,6 +2,12 @@
 //! another (uniform grid + Shewchuk's exact `orient3d`; pairs that share an edge are not
 //! tested, pairs that share one vertex only with the edges away from it).
 //!
+//! The side of a vertex against another triangle's plane — most of the predicates — comes
+//! from that triangle's [`Plane`], computed once: a floating-point normal with a rigorous
+//! error bound, falling back to `orient3d` only inside the bound; and exactly, from one
+//! coordinate difference, for the triangles in an axis plane (the box sides, where
+//! `orient3d` is 0 and always takes its slow exact path). Same signs as `orient3d`.
+//!
 //! [`crossings`] counts for up to two triangle sets at once (the fluid and the solid file
 //! share their interface triangles): a pair counts for a set when both triangles belong to
 //! it, and each pair with overlapping bounding boxes is tested once, in the first grid cell
@@ -18,6 +24,76 @@ fn o3(a: P, b: P, c: P, d: P) -> f64 {
         z: p[2],
     };
     robust::orient3d(k(a), k(b), k(c), k(d))
+}
+
+/// −1, 0 or 1 (`f64::signum` gives 1 for +0).
+fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// What [`Plane::side`] needs of a triangle `u0 u1 u2`, computed once per triangle.
+#[derive(Clone, Copy, Debug)]
+struct Plane {
+    /// fl((u1 − u0) × (u2 − u0)).
+    n: P,
+    /// 64 ε · max|u1 − u0| · max|u2 − u0| (max-norms): with Σ|w| it bounds the rounding of
+    /// n·w against the exact determinant. The error is at most ~16 ε of that product
+    /// (differences 1 ε each, cross products 2 ε of the permanent |e1ᵢe2ⱼ| + |e1ⱼe2ᵢ| ≤
+    /// 2·max·max, a three-term dot product 3 ε), so the bound holds 4× over.
+    scale: f64,
+    /// `Some((k, s))` when the triangle lies in the plane x_k = u0_k exactly: the exact
+    /// determinant is then (e1 × e2)_k · (p_k − u0_k), with s the exact sign of (e1 × e2)_k
+    /// (`orient2d` of the projection) and the difference's sign exact in floating point.
+    axis: Option<(usize, f64)>,
+}
+
+impl Plane {
+    fn new(u0: P, u1: P, u2: P) -> Self {
+        let e1 = crate::geom::sub(u1, u0);
+        let e2 = crate::geom::sub(u2, u0);
+        let m = |e: P| e[0].abs().max(e[1].abs()).max(e[2].abs());
+        let axis = (0..3).find(|&k| u0[k] == u1[k] && u0[k] == u2[k]).map(|k| {
+            let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+            let q = |p: P| robust::Coord { x: p[i], y: p[j] };
+            (k, sign(robust::orient2d(q(u0), q(u1), q(u2))))
+        });
+        Plane {
+            n: crate::geom::cross(e1, e2),
+            scale: 64.0 * f64::EPSILON / 2.0 * m(e1) * m(e2),
+            axis,
+        }
+    }
+
+    /// The sign (−1, 0 or 1) of `o3(u0, u1, u2, p)`, exact; `u` are this plane's corners.
+    fn side(&self, u: [P; 3], p: P) -> f64 {
+        if let Some((k, s2)) = self.axis {
+            // o3 = −(e1 × e2)·(p − u0); a 0 orientation (degenerate triangle) gives 0 too.
+            let d = p[k] - u[0][k];
+            return if d > 0.0 {
+                -s2
+            } else if d < 0.0 {
+                s2
+            } else {
+                0.0
+            };
+        }
+        let w = crate::geom::sub(p, u[0]);
+        let dv = crate::geom::dot(self.n, w);
+        let bound = self.scale * (w[0].abs() + w[1].abs() + w[2].abs());
+        if dv > bound {
+            -1.0
+        } else if dv < -bound {
+            1.0
+        } else {
+            sign(o3(u[0], u[1], u[2], p))
+        }
+    }
 }
 
 /// Whether segment pq properly crosses the interior of triangle abc (exact predicates).
@@ -57,6 +133,10 @@ pub fn crossings(verts: &[P], tris: &[[u32; 3]], sets: Option<&[u8]>) -> [usize;
             mean += (b.1[0] - b.0[0]).max(b.1[1] - b.0[1]).max(b.1[2] - b.0[2]);
             b
         })
+        .collect();
+    let planes: Vec<Plane> = tris
+        .par_iter()
+        .map(|t| Plane::new(verts[t[0] as usize], verts[t[1] as usize], verts[t[2] as usize]))
         .collect();
     let ext = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
     let cell = (2.0 * mean / n as f64).max(ext / 512.0).max(f64::MIN_POSITIVE);
@@ -121,7 +201,7 @@ pub fn crossings(verts: &[P], tris: &[[u32; 3]], sets: Option<&[u8]>) -> [usize;
                     if first != key {
                         continue;
                     }
-                    if tri_pair_crosses(verts, tris, ta, tb2) {
+                    if tri_pair_crosses(verts, tris, &planes, ta, tb2) {
                         count[0] += usize::from(both & 1);
                         count[1] += usize::from(both >> 1 & 1);
                     }
@@ -132,7 +212,7 @@ pub fn crossings(verts: &[P], tris: &[[u32; 3]], sets: Option<&[u8]>) -> [usize;
         .reduce(|| [0, 0], |x, y| [x[0] + y[0], x[1] + y[1]])
 }
 
-fn tri_pair_crosses(verts: &[P], tris: &[[u32; 3]], a: usize, b: usize) -> bool {
+fn tri_pair_crosses(verts: &[P], tris: &[[u32; 3]], planes: &[Plane], a: usize, b: usize) -> bool {
     let (ta, tb) = (tris[a], tris[b]);
     let shared = ta.iter().filter(|v| tb.contains(v)).count();
     if shared >= 2 {
@@ -141,12 +221,12 @@ fn tri_pair_crosses(verts: &[P], tris: &[[u32; 3]], a: usize, b: usize) -> bool 
     let pa = |t: [u32; 3], k: usize| verts[t[k % 3] as usize];
     // Same tests as `seg_crosses` on every edge of `t` (edges at a shared vertex skipped),
     // with the orientation of each vertex of `t` against `u`'s plane computed once.
-    let test = |t: [u32; 3], u: [u32; 3]| {
+    let test = |t: [u32; 3], u: [u32; 3], plane: &Plane| {
         let (u0, u1, u2) = (pa(u, 0), pa(u, 1), pa(u, 2));
         let mut s = [0.0f64; 3];
         for k in 0..3 {
             if !(shared == 1 && u.contains(&t[k])) {
-                s[k] = o3(u0, u1, u2, pa(t, k));
+                s[k] = plane.side([u0, u1, u2], pa(t, k));
             }
         }
         (0..3).any(|k| {
@@ -165,7 +245,7 @@ fn tri_pair_crosses(verts: &[P], tris: &[[u32; 3]], a: usize, b: usize) -> bool 
             t1 > 0.0 && t2 > 0.0 && t3 > 0.0 || t1 < 0.0 && t2 < 0.0 && t3 < 0.0
         })
     };
-    test(ta, tb) || test(tb, ta)
+    test(ta, tb, &planes[b]) || test(tb, ta, &planes[a])
 }
 
 #[cfg(test)]
@@ -211,11 +291,22 @@ mod tests {
             tris,
             ..Default::default()
         };
+        let planes: Vec<Plane> = m
+            .tris
+            .iter()
+            .map(|t| {
+                Plane::new(
+                    m.verts[t[0] as usize],
+                    m.verts[t[1] as usize],
+                    m.verts[t[2] as usize],
+                )
+            })
+            .collect();
         let mut hits = 0;
         for a in 0..m.tris.len() {
             for b in a + 1..m.tris.len() {
                 let r = reference(&m, a, b);
-                assert_eq!(tri_pair_crosses(&m.verts, &m.tris, a, b), r, "{a} {b}");
+                assert_eq!(tri_pair_crosses(&m.verts, &m.tris, &planes, a, b), r, "{a} {b}");
                 hits += r as usize;
             }
         }
@@ -231,5 +322,60 @@ mod tests {
             assert_eq!(both[k], crossings(&m.verts, &only, None)[0]);
             assert!(both[k] > 0);
         }
+    }
+
+    /// `Plane::side` gives `orient3d`'s sign: random points, points nearly on the plane
+    /// (one ulp off, and exactly on it), axis-plane and degenerate triangles, at the scale
+    /// of the exports (metres, ~1e-4) and at unit scale.
+    #[test]
+    fn plane_side_matches_orient3d() {
+        let mut state: u64 = 0x2545_F491_4F6C_DD1D;
+        let mut rnd = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut checked = [0usize; 3];
+        for case in 0..200_000 {
+            let scale = if case % 2 == 0 { 1e-4 } else { 1.0 };
+            let mut pt = || [rnd() * scale, rnd() * scale, rnd() * scale];
+            let (u0, mut u1, mut u2) = (pt(), pt(), pt());
+            match case % 5 {
+                1 => {
+                    // In an axis plane.
+                    let k = case % 3;
+                    u1[k] = u0[k];
+                    u2[k] = u0[k];
+                }
+                2 => u2 = u1, // degenerate
+                _ => {}
+            }
+            let mut p = pt();
+            match case % 7 {
+                1 => {
+                    // On the plane to rounding: a point of the triangle, nudged by an ulp.
+                    let (a, b) = (rnd(), rnd());
+                    for k in 0..3 {
+                        p[k] = u0[k] + a * (u1[k] - u0[k]) + b * (u2[k] - u0[k]);
+                    }
+                    if case % 2 == 0 {
+                        p[0] = f64::from_bits(p[0].to_bits() + 1);
+                    }
+                }
+                2 => p = u1,
+                3 => {
+                    p = u0;
+                    p[(case / 7) % 3] = f64::from_bits(p[(case / 7) % 3].to_bits() + 1);
+                }
+                _ => {}
+            }
+            let plane = Plane::new(u0, u1, u2);
+            let want = sign(o3(u0, u1, u2, p));
+            let got = plane.side([u0, u1, u2], p);
+            assert_eq!(got, want, "case {case}: {u0:?} {u1:?} {u2:?} {p:?}");
+            checked[(want + 1.0) as usize] += 1;
+        }
+        assert!(checked.iter().all(|&c| c > 1_000), "{checked:?}");
     }
 }
