@@ -28,7 +28,7 @@
 //!
 //! Every export is checked before it is committed (see [`check`]): on the in-memory mesh,
 //! built exactly as a reader decodes the written files, and the written bytes are verified
-//! to decode to it bit for bit.
+//! to decode to it bit for bit (ASCII: as they are written; binary: read back).
 
 pub mod assemble;
 mod cdt;
@@ -404,20 +404,42 @@ impl Exporter for StlExporter {
         // The checks of the in-memory meshes need no file: they run while the files are
         // written (the writing is partly single-threaded kernel copies), both files at once.
         let text = (!s.binary).then(|| write::NodeText::new(&p.tess.nodes, s.units.factor()));
-        let (written, checked) = rayon::join(
+        // The meshes the files decode to, built in memory (see `check::memory`): the checks
+        // run on them, and the bytes written are verified to decode to them.
+        let mm = memory_meshes(&s, &p);
+        let (mf, ms) = (&mm.fluid, &mm.solid);
+        let (written, outcomes) = rayon::join(
             || {
                 let text = text.as_ref();
                 rayon::join(
-                    || PendingFile::write_with(&ft, |w| write_region(w, &p, &p.fluid, &s, text)),
-                    || PendingFile::write_with(&st, |w| write_region(w, &p, &p.solid, &s, text)),
+                    || write_verified(&ft, &p, &p.fluid, &s, text, mf),
+                    || write_verified(&st, &p, &p.solid, &s, text, ms),
                 )
             },
-            || check_meshes(&s, &p, &exact, &ft, &st),
+            || check_meshes(&s, &p, &exact, &mm, &ft, &st),
         );
-        let (fp, sp) = (written.0?, written.1?);
-        let (mf, ms, outcomes) = checked;
+        let ((fp, f_ok), (sp, s_ok)) = (written.0?, written.1?);
         lap("files written, meshes checked");
-        verify_written((&ft, fp.temp_path()), (&st, sp.temp_path()), &mf, &ms)?;
+        // A file whose stream did not pass the linear check (binary files, which it does not
+        // cover) is read back and decoded in full.
+        let (vf, vs) = rayon::join(
+            || {
+                if f_ok {
+                    Ok(())
+                } else {
+                    verify_written(&ft, fp.temp_path(), mf)
+                }
+            },
+            || {
+                if s_ok {
+                    Ok(())
+                } else {
+                    verify_written(&st, sp.temp_path(), ms)
+                }
+            },
+        );
+        vf?;
+        vs?;
         lap("bytes verified");
         refuse_failed(&outcomes)?;
         out.push(fp);
@@ -444,37 +466,77 @@ fn stage_clock() -> impl Fn(&str) {
     }
 }
 
-/// Check the meshes that the pair's files `fluid`, `solid` (target paths, for the report)
-/// decode to, built in memory (see `check::memory`), against the exact measures. Returns
-/// the two meshes (to verify the written bytes against) and the outcomes.
+/// The meshes the pair's two files decode to, built in memory (see `check::memory`), and
+/// the node classes (nodes with equal file coordinates) they were built with.
+struct MemoryMeshes {
+    fluid: check::StlMesh,
+    solid: check::StlMesh,
+    class: Vec<u32>,
+    class_pos: Vec<geom::P>,
+}
+
+fn memory_meshes(s: &Settings, p: &MeshedPair) -> MemoryMeshes {
+    let coords = check::memory::file_coords(&p.tess.nodes, s.units.factor(), s.binary);
+    let (class, class_pos) = check::memory::merge_nodes(&coords);
+    drop(coords);
+    let (fluid, solid) = rayon::join(
+        || check::memory::region_stl(&class, &class_pos, &p.fluid, s.binary),
+        || check::memory::region_stl(&class, &class_pos, &p.solid, s.binary),
+    );
+    MemoryMeshes {
+        fluid,
+        solid,
+        class,
+        class_pos,
+    }
+}
+
+/// Stage region `m` of `p` at `target` (ASCII with the node text `text`, or binary), feeding
+/// the ASCII bytes, as they are written, to the linear check that they decode to `mesh`.
+/// Returns the staged file and whether that check passed (`false` for binary: not covered).
+fn write_verified(
+    target: &Path,
+    p: &MeshedPair,
+    m: &RegionMesh,
+    s: &Settings,
+    text: Option<&write::NodeText>,
+    mesh: &check::StlMesh,
+) -> Result<(PendingFile, bool), PluginError> {
+    if text.is_none() {
+        let file = PendingFile::write_with(target, |w| write_region(w, p, m, s, None))?;
+        return Ok((file, false));
+    }
+    let mut ok = false;
+    let file = PendingFile::write_with(target, |w| {
+        let mut v = write::Verified::new(w, mesh);
+        write_region(&mut v, p, m, s, text)?;
+        ok = v.finish();
+        Ok(())
+    })?;
+    Ok((file, ok))
+}
+
+/// Check `meshes` (fluid, solid), what the pair's files `fluid`, `solid` (target paths, for
+/// the report) decode to, against the exact measures.
 fn check_meshes(
     s: &Settings,
     p: &MeshedPair,
     exact: &foamexport_measure::UnionMeasures,
+    mm: &MemoryMeshes,
     fluid: &Path,
     solid: &Path,
-) -> (check::StlMesh, check::StlMesh, Vec<CheckOutcome>) {
+) -> Vec<CheckOutcome> {
     let lap = stage_clock();
-    // The meshes the files decode to, from memory (see `check::memory`).
-    let coords = check::memory::file_coords(&p.tess.nodes, s.units.factor(), s.binary);
-    let (class, class_pos) = check::memory::merge_nodes(&coords);
-    drop(coords);
-    let (mf, ms) = rayon::join(
-        || check::memory::region_stl(&class, &class_pos, &p.fluid, s.binary),
-        || check::memory::region_stl(&class, &class_pos, &p.solid, s.binary),
-    );
-    lap("in-memory meshes");
-    let (mut ff, mut fs) = rayon::join(|| check::figures(&mf, false), || check::figures(&ms, false));
+    let (mf, ms) = (&mm.fluid, &mm.solid);
+    let (mut ff, mut fs) = rayon::join(|| check::figures(mf, false), || check::figures(ms, false));
     lap("topology");
     let regions = [&p.brep.fluid.faces[..], &p.brep.solid.faces[..]];
-    let [xf, xs] = check::memory::union_crossings(&p.tess, regions, &p.dropped_faces, &class, &class_pos)
-        .unwrap_or_else(|| {
-            let (a, b) = rayon::join(
-                || check::self_intersections(&mf),
-                || check::self_intersections(&ms),
-            );
-            [a, b]
-        });
+    let [xf, xs] =
+        check::memory::union_crossings(&p.tess, regions, &p.dropped_faces, &mm.class, &mm.class_pos)
+            .unwrap_or_else(|| {
+                let (a, b) = rayon::join(|| check::self_intersections(mf), || check::self_intersections(ms));
+                [a, b]
+            });
     ff.self_intersections = xf;
     fs.self_intersections = xs;
     lap("self-intersections");
@@ -484,10 +546,10 @@ fn check_meshes(
     let mut out = vec![
         check::manifold_outcome(fluid, &ff),
         check::manifold_outcome(solid, &fs),
-        check::periodic_outcome(fluid, &mf, lo, hi),
-        check::periodic_outcome(solid, &ms, lo, hi),
+        check::periodic_outcome(fluid, mf, lo, hi),
+        check::periodic_outcome(solid, ms, lo, hi),
     ];
-    out.extend(check::pair_outcomes((fluid, &mf, &ff), (solid, &ms, &fs)));
+    out.extend(check::pair_outcomes((fluid, mf, &ff), (solid, ms, &fs)));
     lap("periodic, interface");
     // Exact volumes: the mesh is inscribed, every point within `tol` of the exact surface,
     // so |V_mesh − V_exact| ≤ tol · A_interface (5 % margin for the area of the mesh vs the
@@ -542,26 +604,16 @@ fn check_meshes(
             ),
         });
     }
-    (mf, ms, out)
+    out
 }
 
-/// The written bytes (staged files `(target, temp)`) must decode to exactly the in-memory
-/// meshes `mf`, `ms`; both files are read in parallel.
-pub(crate) fn verify_written(
-    fluid: (&Path, &Path),
-    solid: (&Path, &Path),
-    mf: &check::StlMesh,
-    ms: &check::StlMesh,
-) -> Result<(), PluginError> {
-    let verify = |x: &Path, t: &Path, m: &check::StlMesh| {
-        std::fs::read(t)
-            .map_err(|e| e.to_string())
-            .and_then(|b| check::memory::verify_bytes(&b, m))
-            .map_err(|e| PluginError::CheckFailed(format!("{}: does not read back: {e}", x.display())))
-    };
-    let (vf, vs) = rayon::join(|| verify(fluid.0, fluid.1, mf), || verify(solid.0, solid.1, ms));
-    vf?;
-    vs
+/// The staged file `temp` (to be committed as `target`, named in errors), read back, must
+/// decode to exactly the in-memory mesh `m`.
+pub(crate) fn verify_written(target: &Path, temp: &Path, m: &check::StlMesh) -> Result<(), PluginError> {
+    std::fs::read(temp)
+        .map_err(|e| e.to_string())
+        .and_then(|b| check::memory::verify_bytes(&b, m))
+        .map_err(|e| PluginError::CheckFailed(format!("{}: does not read back: {e}", target.display())))
 }
 
 /// The export is refused (nothing committed) if any check failed: the first failure, named.

@@ -142,7 +142,12 @@ fn check_manifold(
         check::memory::region_stl(&class, &class_pos, &r.mesh, s.binary)
     };
     let (mf, ms) = rayon::join(|| decoded(&p.fluid), || decoded(&p.solid));
-    verify_written(fluid, solid, &mf, &ms)?;
+    let (vf, vs) = rayon::join(
+        || verify_written(fluid.0, fluid.1, &mf),
+        || verify_written(solid.0, solid.1, &ms),
+    );
+    vf?;
+    vs?;
     let (ff, fs) = rayon::join(|| check::figures(&mf, true), || check::figures(&ms, true));
     let b = scene.periodic_box;
     let (lo, hi) = check::box_in_file(&b, k, s.binary);

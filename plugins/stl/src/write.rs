@@ -32,12 +32,27 @@ fn unit_normal(t: &[P; 3]) -> P {
 /// same f64, `d.ddde±x` form), via `ryu`'s shortest digits. Finite values only (the
 /// tessellation never produces others; non-finite values fall back to `{:e}`).
 pub fn push_e(buf: &mut Vec<u8>, x: f64, rb: &mut ryu::Buffer) {
-    if !x.is_finite() {
-        use std::io::Write as _;
+    use std::io::Write as _;
+    if !x.is_finite() || !push_sci(buf, rb.format_finite(x).as_bytes(), x.abs()) {
         let _ = write!(buf, "{x:e}");
-        return;
     }
-    let s = rb.format_finite(x).as_bytes();
+}
+
+/// [`push_e`] for an `f32`: exactly Rust's `{:e}` of `x` (the shortest digits that read back
+/// to the same f32). Facet normals are written so: they are redundant in STL (readers
+/// recompute them or check them to ~1e-3), binary STL stores them as f32 too, and the 9
+/// digits instead of 17 make the ASCII files ~7 % smaller.
+pub fn push_e32(buf: &mut Vec<u8>, x: f32, rb: &mut ryu::Buffer) {
+    use std::io::Write as _;
+    if !x.is_finite() || !push_sci(buf, rb.format_finite(x).as_bytes(), (x as f64).abs()) {
+        let _ = write!(buf, "{x:e}");
+    }
+}
+
+/// Append `s`, `ryu`'s shortest text of a finite value of magnitude `ax`, in `{:e}`'s
+/// `d.ddde±x` form. `false` (nothing appended) when the value lies exactly half-way between
+/// two shortest candidates, where `ryu` and `{:e}` may round differently.
+fn push_sci(buf: &mut Vec<u8>, s: &[u8], ax: f64) -> bool {
     let (neg, s) = match s.first() {
         Some(b'-') => (true, &s[1..]),
         _ => (false, s),
@@ -83,17 +98,14 @@ pub fn push_e(buf: &mut Vec<u8>, x: f64, rb: &mut ryu::Buffer) {
     while end > start && digits[end - 1] == b'0' {
         end -= 1;
     }
-    let ax = x.abs();
     // A tie needs |x|·2^27 to be an integer (see `is_tie`); cheap pre-test.
     if start < end
         && ((ax * 134_217_728.0).fract() == 0.0 || ax >= 1e16)
         && is_tie(&digits[start..end], pos + exp - 1, ax)
     {
         // Exactly half-way between two shortest candidates: `ryu` rounds to even, Rust's
-        // `{:e}` rounds up; let the standard formatter decide (rare: f32-like values).
-        use std::io::Write as _;
-        let _ = write!(buf, "{x:e}");
-        return;
+        // `{:e}` rounds up; the caller lets the standard formatter decide (rare).
+        return false;
     }
     let mut o = 0;
     if neg {
@@ -103,7 +115,7 @@ pub fn push_e(buf: &mut Vec<u8>, x: f64, rb: &mut ryu::Buffer) {
     if start == end {
         out[o..o + 3].copy_from_slice(b"0e0");
         buf.extend_from_slice(&out[..o + 3]);
-        return;
+        return true;
     }
     out[o] = digits[start];
     o += 1;
@@ -136,6 +148,7 @@ pub fn push_e(buf: &mut Vec<u8>, x: f64, rb: &mut ryu::Buffer) {
         o += 1;
     }
     buf.extend_from_slice(&out[..o]);
+    true
 }
 
 /// Whether `ax` (> 0) is exactly the midpoint `(D + 1/2)·10^(e+1−len D)` of the digits `d`
@@ -221,11 +234,11 @@ fn facets(buf: &mut Vec<u8>, nodes: &[P], nt: &NodeText, tris: &[(u8, [u32; 3])]
         ];
         let n = unit_normal(&t);
         buf.extend_from_slice(b"facet normal ");
-        push_e(buf, n[0], &mut rb);
+        push_e32(buf, n[0] as f32, &mut rb);
         buf.push(b' ');
-        push_e(buf, n[1], &mut rb);
+        push_e32(buf, n[1] as f32, &mut rb);
         buf.push(b' ');
-        push_e(buf, n[2], &mut rb);
+        push_e32(buf, n[2] as f32, &mut rb);
         buf.extend_from_slice(b"\nouter loop\n");
         for &v in &tr {
             buf.extend_from_slice(b"vertex ");
@@ -251,7 +264,13 @@ pub fn write_ascii_with(
     s: f64,
 ) -> std::io::Result<()> {
     use rayon::prelude::*;
-    const CHUNK: usize = 16_384;
+    // Facets per chunk and chunks per block: the block's buffers (~1 MB each) are reused
+    // from block to block, so the writer touches ~10 MB of fresh memory whatever the file
+    // size (fresh pages are costly on VMs) and the bytes it hands to the kernel are still in
+    // cache. Fixed sizes: the bytes do not depend on the thread count.
+    const CHUNK: usize = 4_096;
+    const BLOCK: usize = 8;
+    let mut bufs: Vec<Vec<u8>> = (0..BLOCK).map(|_| Vec::with_capacity(CHUNK * 330)).collect();
     let tris = &mesh.tris;
     let mut i = 0;
     while i < tris.len() {
@@ -263,23 +282,58 @@ pub fn write_ascii_with(
         let name = PATCH_NAMES[patch as usize];
         w.write_all(format!("solid {name}\n").as_bytes())?;
         let seg = &tris[i..j];
-        for block in seg.chunks(CHUNK * 16) {
-            let parts: Vec<Vec<u8>> = block
-                .par_chunks(CHUNK)
-                .map(|c| {
-                    let mut buf = Vec::with_capacity(c.len() * 260);
-                    facets(&mut buf, nodes, nt, c, s);
-                    buf
-                })
-                .collect();
-            for p in parts {
-                w.write_all(&p)?;
+        for block in seg.chunks(CHUNK * BLOCK) {
+            let used = block.len().div_ceil(CHUNK);
+            bufs[..used]
+                .par_iter_mut()
+                .zip(block.par_chunks(CHUNK))
+                .for_each(|(buf, c)| {
+                    buf.clear();
+                    facets(buf, nodes, nt, c, s);
+                });
+            for b in &bufs[..used] {
+                w.write_all(b)?;
             }
         }
         w.write_all(format!("endsolid {name}\n").as_bytes())?;
         i = j;
     }
     Ok(())
+}
+
+/// A writer that feeds every byte the inner writer accepts, in order, to the linear check
+/// that they decode to a mesh ([`crate::check::memory::AsciiStream`]): the export proves the
+/// bytes it writes without reading the file back.
+pub struct Verified<'w, 'm> {
+    inner: &'w mut dyn Write,
+    stream: crate::check::memory::AsciiStream<'m>,
+}
+
+impl<'w, 'm> Verified<'w, 'm> {
+    /// Bytes written through `inner` are checked against `mesh`.
+    pub fn new(inner: &'w mut dyn Write, mesh: &'m crate::check::StlMesh) -> Self {
+        Verified {
+            inner,
+            stream: crate::check::memory::AsciiStream::new(mesh),
+        }
+    }
+
+    /// Whether everything written decodes, by the linear check, to the mesh.
+    pub fn finish(self) -> bool {
+        self.stream.finish()
+    }
+}
+
+impl Write for Verified<'_, '_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.stream.feed(&buf[..n]);
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
+    }
 }
 
 /// Write `mesh` as binary STL (f32) with `stl_io`.
@@ -345,10 +399,27 @@ mod tests {
             vals.push((u * 2.0 - 1.0) as f32 as f64);
         }
         let mut buf = Vec::new();
-        for x in vals {
+        for &x in &vals {
             buf.clear();
             super::push_e(&mut buf, x, &mut rb);
             assert_eq!(std::str::from_utf8(&buf).unwrap(), format!("{x:e}"), "{x:?}");
         }
+        // The f32 form (facet normals): every f32 bit pattern class, and the f32 roundings of
+        // the values above (unit-normal components among them).
+        let mut n32 = 0;
+        for &x in &vals {
+            for y in [x as f32, f32::from_bits((x.to_bits() >> 32) as u32)] {
+                if !y.is_finite() {
+                    continue;
+                }
+                buf.clear();
+                super::push_e32(&mut buf, y, &mut rb);
+                let text = std::str::from_utf8(&buf).unwrap();
+                assert_eq!(text, format!("{y:e}"), "{y:?}");
+                assert_eq!(text.parse::<f32>().unwrap().to_bits(), y.to_bits());
+                n32 += 1;
+            }
+        }
+        assert!(n32 > 1_000_000);
     }
 }

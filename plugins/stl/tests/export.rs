@@ -315,6 +315,33 @@ fn in_memory_mesh_is_the_decoded_file() {
             let bits = |v: &[[f64; 3]]| -> Vec<[u64; 3]> { v.iter().map(|p| p.map(f64::to_bits)).collect() };
             assert_eq!(bits(&r.verts), bits(&m.verts));
             memory::verify_bytes(&bytes, &m).unwrap();
+            let streamed = |b: &[u8], piece: usize| {
+                let mut st = memory::AsciiStream::new(&m);
+                for c in b.chunks(piece.max(1)) {
+                    st.feed(c);
+                }
+                st.finish()
+            };
+            if !s.binary {
+                // The linear check fed in pieces (lines split anywhere) passes as in one piece;
+                // the writer's tee sees exactly the bytes written; a truncated file fails.
+                for piece in [1, 7, 4093, bytes.len()] {
+                    assert!(streamed(&bytes, piece), "piece {piece}");
+                }
+                let mut sink = Vec::new();
+                let mut tee = foamexport_stl::write::Verified::new(&mut sink, &m);
+                foamexport_stl::write::write_ascii(&mut tee, &p.tess.nodes, region, s.units.factor())
+                    .unwrap();
+                assert!(tee.finish());
+                assert_eq!(sink, bytes);
+                let cut = bytes[..bytes.len() - 1]
+                    .iter()
+                    .rposition(|&c| c == b'\n')
+                    .unwrap()
+                    + 1;
+                assert!(!streamed(&bytes[..cut], 4093));
+                assert!(!streamed(&bytes[..bytes.len() - 1], 4093));
+            }
             // One changed coordinate is caught.
             let mut bad = bytes.clone();
             if s.binary {
@@ -329,11 +356,13 @@ fn in_memory_mesh_is_the_decoded_file() {
                 bad[d] = if bad[d] == b'9' { b'8' } else { bad[d] + 1 };
             }
             assert!(memory::verify_bytes(&bad, &m).is_err());
+            assert!(s.binary || !streamed(&bad, 4093));
             // Another layout that decodes to the same mesh goes through the reader and passes.
             if !s.binary {
                 let text = String::from_utf8(bytes.clone()).unwrap();
                 let other = text.replacen("outer loop\n", "outer  loop\n", 1);
                 memory::verify_bytes(other.as_bytes(), &m).unwrap();
+                assert!(!streamed(other.as_bytes(), 4093));
                 let other = text.replacen("vertex ", "vertex  ", 1);
                 memory::verify_bytes(other.as_bytes(), &m).unwrap();
             }

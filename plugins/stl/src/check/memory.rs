@@ -4,9 +4,11 @@
 //! equality and numbered by first appearance in triangle order, patches by first
 //! appearance. [`verify_bytes`] then proves, in one linear pass, that the written bytes
 //! decode to that mesh bit for bit (else the general reader decides), so checking the
-//! in-memory mesh is checking the file.
+//! in-memory mesh is checking the file. For ASCII the export runs that pass on the bytes as
+//! it writes them ([`AsciiStream`] behind [`crate::write::Verified`]) and reads a file back
+//! only if the pass fails; binary files are read back.
 
-use super::read::{binary_count, parse_stl, Merger};
+use super::read::{binary_count, binary_layout, parse_stl, Merger};
 use super::StlMesh;
 use crate::assemble::{RegionMesh, Tessellation, PATCH_NAMES};
 use crate::geom::P;
@@ -151,83 +153,197 @@ fn binary_matches(bytes: &[u8], m: &StlMesh) -> bool {
 /// coordinates match. A vertex's text is parsed the first time; later corners of the same
 /// vertex only compare bytes with that text.
 fn ascii_matches(bytes: &[u8], m: &StlMesh) -> bool {
-    if binary_count(bytes).is_some() || !bytes.is_ascii() {
-        return false;
+    let mut stream = AsciiStream::new(m);
+    stream.feed(bytes);
+    stream.finish()
+}
+
+/// Where an [`AsciiStream`] is in the layout this exporter writes.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Expect {
+    /// `solid NAME` of the next patch, or the end of the file.
+    Solid,
+    /// `facet normal …` of the patch's next triangle, or `endsolid NAME` after its last.
+    Facet,
+    OuterLoop,
+    Vertex(usize),
+    EndLoop,
+    EndFacet,
+    /// A line did not match: the stream is not the fast layout.
+    Failed,
+}
+
+/// The linear check of [`verify_bytes`] for ASCII, fed the bytes in pieces as they are
+/// written (see [`crate::write::Verified`]): the export then proves what it hands to the file,
+/// in order, without reading the file back. Lines may be split across pieces.
+pub struct AsciiStream<'m> {
+    m: &'m StlMesh,
+    state: Expect,
+    /// Triangle the lines belong to; patch of the current `solid`.
+    t: usize,
+    patch: u32,
+    /// An unfinished line carried over to the next piece.
+    carry: Vec<u8>,
+    /// The text each vertex was first verified with (offset, length into `texts`): a later
+    /// occurrence only compares bytes.
+    seen: Vec<(u32, u32)>,
+    texts: Vec<u8>,
+    /// Bytes so far, and the first 1000 of them (the binary-layout test of `binary_count`).
+    len: usize,
+    head: Vec<u8>,
+}
+
+impl<'m> AsciiStream<'m> {
+    /// A stream expected to decode to `m`.
+    pub fn new(m: &'m StlMesh) -> Self {
+        AsciiStream {
+            m,
+            state: Expect::Solid,
+            t: 0,
+            patch: 0,
+            carry: Vec::new(),
+            seen: vec![(u32::MAX, 0); m.verts.len()],
+            texts: Vec::new(),
+            len: 0,
+            head: Vec::new(),
+        }
     }
-    let mut pos = 0usize;
-    let mut seen: Vec<(usize, usize)> = vec![(usize::MAX, 0); m.verts.len()];
-    let expect = |pos: &mut usize, s: &[u8]| -> bool {
-        if bytes[*pos..].starts_with(s) {
-            *pos += s.len();
-            true
+
+    /// The next `bytes` of the file.
+    pub fn feed(&mut self, mut bytes: &[u8]) {
+        self.len += bytes.len();
+        if self.head.len() < 1000 {
+            let k = (1000 - self.head.len()).min(bytes.len());
+            self.head.extend_from_slice(&bytes[..k]);
+        }
+        if self.state == Expect::Failed {
+            return;
+        }
+        if !self.carry.is_empty() {
+            match memchr::memchr(b'\n', bytes) {
+                None => {
+                    self.carry.extend_from_slice(bytes);
+                    return;
+                }
+                Some(e) => {
+                    let mut line = std::mem::take(&mut self.carry);
+                    line.extend_from_slice(&bytes[..e]);
+                    self.line(&line);
+                    bytes = &bytes[e + 1..];
+                }
+            }
+        }
+        while let Some(e) = memchr::memchr(b'\n', bytes) {
+            if self.state == Expect::Failed {
+                return;
+            }
+            self.line(&bytes[..e]);
+            bytes = &bytes[e + 1..];
+        }
+        self.carry.extend_from_slice(bytes);
+    }
+
+    /// Whether the bytes fed decode, by this linear pass, to exactly the mesh.
+    pub fn finish(self) -> bool {
+        let binary_like = binary_layout(&self.head, self.len).is_some();
+        self.state == Expect::Solid
+            && self.t == self.m.tris.len()
+            && self.carry.is_empty()
+            && !binary_like
+            && !self.m.patch_names.is_empty()
+    }
+
+    fn name(&self, patch: u32) -> Option<&'m [u8]> {
+        let name = self.m.patch_names[patch as usize].as_bytes();
+        (!name.is_empty() && !name.iter().any(|c| c.is_ascii_whitespace())).then_some(name)
+    }
+
+    fn line(&mut self, line: &[u8]) {
+        let m = self.m;
+        let named = |prefix: &[u8], name: &[u8]| line.strip_prefix(prefix) == Some(name);
+        self.state = if !line.is_ascii() {
+            Expect::Failed
         } else {
-            false
-        }
-    };
-    let line_end = |pos: usize| memchr::memchr(b'\n', &bytes[pos..]).map(|k| pos + k);
-    let coords_match = |text: &[u8], p: &P| -> bool {
-        let mut toks = text.split(|&c| c == b' ');
-        for x in p {
-            let Some(t) = toks.next() else { return false };
-            if t.is_empty() || t.iter().any(|c| c.is_ascii_whitespace()) {
-                return false;
-            }
-            match std::str::from_utf8(t).ok().and_then(|s| s.parse::<f64>().ok()) {
-                Some(v) if v.to_bits() == x.to_bits() => {}
-                _ => return false,
-            }
-        }
-        toks.next().is_none()
-    };
-    let mut t = 0;
-    while t < m.tris.len() {
-        let cur = m.patch[t];
-        let name = m.patch_names[cur as usize].as_bytes();
-        if name.is_empty() || name.iter().any(|c| c.is_ascii_whitespace()) {
-            return false;
-        }
-        if !(expect(&mut pos, b"solid ") && expect(&mut pos, name) && expect(&mut pos, b"\n")) {
-            return false;
-        }
-        while t < m.tris.len() && m.patch[t] == cur {
-            if !expect(&mut pos, b"facet normal ") {
-                return false;
-            }
-            match line_end(pos) {
-                Some(e) => pos = e + 1,
-                None => return false,
-            }
-            if !expect(&mut pos, b"outer loop\n") {
-                return false;
-            }
-            for &v in &m.tris[t] {
-                if !expect(&mut pos, b"vertex ") {
-                    return false;
-                }
-                let Some(e) = line_end(pos) else { return false };
-                let text = &bytes[pos..e];
-                let (s0, len) = seen[v as usize];
-                let same = s0 != usize::MAX && bytes[s0..s0 + len] == *text;
-                if !same {
-                    if !coords_match(text, &m.verts[v as usize]) {
-                        return false;
-                    }
-                    if s0 == usize::MAX {
-                        seen[v as usize] = (pos, text.len());
+            match self.state {
+                Expect::Solid => {
+                    let cur = m.patch.get(self.t).copied();
+                    match cur.and_then(|c| self.name(c).map(|n| (c, n))) {
+                        Some((c, name)) if named(b"solid ", name) => {
+                            self.patch = c;
+                            Expect::Facet
+                        }
+                        _ => Expect::Failed,
                     }
                 }
-                pos = e + 1;
+                Expect::Facet => {
+                    if self.t < m.tris.len() && m.patch[self.t] == self.patch {
+                        if line.starts_with(b"facet normal ") {
+                            Expect::OuterLoop
+                        } else {
+                            Expect::Failed
+                        }
+                    } else {
+                        match self.name(self.patch) {
+                            Some(name) if named(b"endsolid ", name) => Expect::Solid,
+                            _ => Expect::Failed,
+                        }
+                    }
+                }
+                Expect::OuterLoop if line == b"outer loop" => Expect::Vertex(0),
+                Expect::Vertex(k) => match line.strip_prefix(b"vertex ") {
+                    Some(text) if self.vertex(m.tris[self.t][k], text) => {
+                        if k < 2 {
+                            Expect::Vertex(k + 1)
+                        } else {
+                            Expect::EndLoop
+                        }
+                    }
+                    _ => Expect::Failed,
+                },
+                Expect::EndLoop if line == b"endloop" => Expect::EndFacet,
+                Expect::EndFacet if line == b"endfacet" => {
+                    self.t += 1;
+                    Expect::Facet
+                }
+                _ => Expect::Failed,
             }
-            if !expect(&mut pos, b"endloop\nendfacet\n") {
-                return false;
+        };
+    }
+
+    /// Whether `text` reads back to vertex `v`'s coordinates, to the bit.
+    fn vertex(&mut self, v: u32, text: &[u8]) -> bool {
+        let (s0, len) = self.seen[v as usize];
+        if s0 != u32::MAX {
+            let (s0, len) = (s0 as usize, len as usize);
+            if self.texts[s0..s0 + len] == *text {
+                return true;
             }
-            t += 1;
         }
-        if !(expect(&mut pos, b"endsolid ") && expect(&mut pos, name) && expect(&mut pos, b"\n")) {
+        if !coords_match(text, &self.m.verts[v as usize]) {
             return false;
+        }
+        if s0 == u32::MAX && self.texts.len() < u32::MAX as usize / 2 {
+            self.seen[v as usize] = (self.texts.len() as u32, text.len() as u32);
+            self.texts.extend_from_slice(text);
+        }
+        true
+    }
+}
+
+/// Whether `text` is three space-separated numbers that parse to `p` to the bit.
+fn coords_match(text: &[u8], p: &P) -> bool {
+    let mut toks = text.split(|&c| c == b' ');
+    for x in p {
+        let Some(t) = toks.next() else { return false };
+        if t.is_empty() || t.iter().any(|c| c.is_ascii_whitespace()) {
+            return false;
+        }
+        match std::str::from_utf8(t).ok().and_then(|s| s.parse::<f64>().ok()) {
+            Some(v) if v.to_bits() == x.to_bits() => {}
+            _ => return false,
         }
     }
-    pos == bytes.len() && !m.patch_names.is_empty()
+    toks.next().is_none()
 }
 
 /// Crossing counts `[fluid, solid]` from one pass over the faces of both regions (the

@@ -84,13 +84,17 @@ impl Merger {
 /// The triangle count if `bytes` read as a binary STL: the size is `84 + 50·count` and the
 /// start does not look like ASCII (`solid` … `facet` in the first 1000 bytes).
 pub(crate) fn binary_count(bytes: &[u8]) -> Option<usize> {
-    if bytes.len() < 84 {
+    binary_layout(&bytes[..bytes.len().min(1000)], bytes.len())
+}
+
+/// [`binary_count`] from the first 1000 bytes `head` of a file of `len` bytes.
+pub(crate) fn binary_layout(head: &[u8], len: usize) -> Option<usize> {
+    if len < 84 || head.len() < 84 {
         return None;
     }
-    let count = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
-    let looks_ascii =
-        bytes.starts_with(b"solid") && bytes[..bytes.len().min(1000)].windows(5).any(|w| w == b"facet");
-    (bytes.len() == 84 + 50 * count && !looks_ascii).then_some(count)
+    let count = u32::from_le_bytes([head[80], head[81], head[82], head[83]]) as usize;
+    let looks_ascii = head.starts_with(b"solid") && head.windows(5).any(|w| w == b"facet");
+    (len == 84 + 50 * count && !looks_ascii).then_some(count)
 }
 
 /// Read an ASCII or binary STL (binary when the size is `84 + 50·count`).
