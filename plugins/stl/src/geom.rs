@@ -84,13 +84,63 @@ pub(crate) fn longest_edge(t: &[P; 3]) -> f64 {
 
 /// Smallest interior angle of a triangle, radians.
 pub(crate) fn min_angle(t: &[P; 3]) -> f64 {
-    let mut m = f64::INFINITY;
-    for k in 0..3 {
-        let (a, b, c) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
-        let u = sub(b, a);
-        let v = sub(c, a);
-        let ang = norm(cross(u, v)).atan2(dot(u, v));
-        m = m.min(ang);
+    // The smallest angle is the one opposite the shortest side (law of sines): one atan2
+    // instead of three (with near-equal sides either corner gives the same angle to rounding).
+    let l2 = |i: usize, j: usize| dot(sub(t[i], t[j]), sub(t[i], t[j]));
+    let opposite = [l2(1, 2), l2(2, 0), l2(0, 1)];
+    let k = if opposite[0] <= opposite[1] && opposite[0] <= opposite[2] {
+        0
+    } else if opposite[1] <= opposite[2] {
+        1
+    } else {
+        2
+    };
+    let (a, b, c) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+    let u = sub(b, a);
+    let v = sub(c, a);
+    norm(cross(u, v)).atan2(dot(u, v))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `min_angle` (one corner) equals the smallest of the three corner angles.
+    #[test]
+    fn min_angle_is_the_smallest_corner() {
+        let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut rnd = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for case in 0..100_000 {
+            let mut t = [
+                [rnd(), rnd(), rnd()],
+                [rnd(), rnd(), rnd()],
+                [rnd(), rnd(), rnd()],
+            ];
+            if case % 3 == 0 {
+                // Slivers and near-isosceles triangles.
+                t[2] = [
+                    (t[0][0] + t[1][0]) / 2.0 + 1e-3 * rnd(),
+                    (t[0][1] + t[1][1]) / 2.0,
+                    (t[0][2] + t[1][2]) / 2.0,
+                ];
+            }
+            let all = (0..3)
+                .map(|k| {
+                    let u = sub(t[(k + 1) % 3], t[k]);
+                    let v = sub(t[(k + 2) % 3], t[k]);
+                    norm(cross(u, v)).atan2(dot(u, v))
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                (min_angle(&t) - all).abs() <= 1e-12,
+                "{t:?}: {} vs {all}",
+                min_angle(&t)
+            );
+        }
     }
-    m
 }

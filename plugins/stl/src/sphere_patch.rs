@@ -281,18 +281,19 @@ fn lattice_seeds(
     out
 }
 
-/// Boundary chords (3D segments) hashed on a grid of cell `h`: each chord is listed in every
-/// cell its bounding box, widened by `h/2`, overlaps, so a point's own cell lists every chord
-/// within `h/2` of it.
+/// Boundary chords (3D segments) on a grid of cell `h`: each chord is listed in every cell
+/// its bounding box, widened by `h/2`, overlaps, so a point's own cell lists every chord
+/// within `h/2` of it. The (cell, chord) entries are one sorted vector, searched by cell:
+/// no hashing and no allocation per cell.
 struct ChordGrid<'a> {
     chords: &'a [(P, P)],
     h: f64,
-    cells: std::collections::HashMap<[i64; 3], Vec<u32>>,
+    entries: Vec<([i64; 3], u32)>,
 }
 
 impl<'a> ChordGrid<'a> {
     fn new(chords: &'a [(P, P)], h: f64) -> Self {
-        let mut cells: std::collections::HashMap<[i64; 3], Vec<u32>> = std::collections::HashMap::new();
+        let mut entries = Vec::with_capacity(4 * chords.len());
         for (k, &(b0, b1)) in chords.iter().enumerate() {
             let lo = [0, 1, 2].map(|c| ((b0[c].min(b1[c]) - 0.5 * h) / h).floor() as i64);
             let hi = [0, 1, 2].map(|c| ((b0[c].max(b1[c]) + 0.5 * h) / h).floor() as i64);
@@ -301,33 +302,35 @@ impl<'a> ChordGrid<'a> {
             for x in lo[0]..=hi[0] {
                 for y in lo[1]..=hi[1] {
                     for z in lo[2]..=hi[2] {
-                        cells.entry([x, y, z]).or_default().push(k as u32);
+                        entries.push(([x, y, z], k as u32));
                     }
                 }
             }
         }
-        Self { chords, h, cells }
+        entries.sort_unstable();
+        Self { chords, h, entries }
     }
 
     /// Whether a chord passes within `√d2` (≤ h/2) of `p`.
     fn within(&self, p: P, d2: f64) -> bool {
         let key = [0, 1, 2].map(|c| (p[c] / self.h).floor() as i64);
-        let Some(list) = self.cells.get(&key) else {
-            return false;
-        };
-        list.iter().any(|&k| {
-            let (b0, b1) = self.chords[k as usize];
-            let e = sub(b1, b0);
-            let w = sub(p, b0);
-            let ee = dot(e, e);
-            let t = if ee > 0.0 {
-                (dot(w, e) / ee).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let d = sub(w, scale(e, t));
-            dot(d, d) < d2
-        })
+        let start = self.entries.partition_point(|e| e.0 < key);
+        self.entries[start..]
+            .iter()
+            .take_while(|e| e.0 == key)
+            .any(|&(_, k)| {
+                let (b0, b1) = self.chords[k as usize];
+                let e = sub(b1, b0);
+                let w = sub(p, b0);
+                let ee = dot(e, e);
+                let t = if ee > 0.0 {
+                    (dot(w, e) / ee).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let d = sub(w, scale(e, t));
+                dot(d, d) < d2
+            })
     }
 }
 
