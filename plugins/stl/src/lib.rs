@@ -9,7 +9,7 @@
 //!
 //! **Options** (`ExportOptions`):
 //! * `tolerance` (metres): largest distance of any triangle from the exact surface;
-//!   default `5e-3 × mean radius` ([`default_tolerance`]).
+//!   default `1e-2 × mean radius` ([`default_tolerance`]).
 //! * `extra["max-edge"]` (metres): also cap every edge length.
 //! * `extra["stl-binary"]` = `true`: binary STL (f32, via `stl_io`) instead of ASCII.
 //! * `extra["units"]` = `m` (default) | `mm` | `um`.
@@ -171,12 +171,15 @@ fn bad(name: &str, value: &str, message: &str) -> StlError {
     }
 }
 
-/// Default tolerance: `5e-3 × mean radius` (metres). The inscribed surface then loses about
-/// 0.5 % of the fluid volume at paper defaults — a few times less than a 32-segment
-/// polyhedral sphere (−2.2 %, NOTES.md §5) — with about 0.5 M triangles per file at N = 400
-/// (157 MB of ASCII STL); `1e-3` would need about 3 M per file.
+/// Default tolerance: `1e-2 × mean radius` (metres), the coarsest round value whose mesh is
+/// closer to the exact foam than the 32-segment polyhedral spheres of the Boolean route it
+/// replaces: at paper defaults the inscribed surface loses about 1.0 % of the fluid volume,
+/// against 1.8 % for C++ Manifold at 32 segments (porosity 0.7859 for 0.80, NOTES.md §5),
+/// with fewer triangles (0.27 M per file at N = 400 against 0.32 M). The error falls
+/// linearly with the tolerance (~0.5 × tol × interface area, `docs/stl.md`): `--tolerance`
+/// at `5e-3 × r` halves it for twice the triangles.
 pub fn default_tolerance(scene: &Scene) -> f64 {
-    5e-3 * scene.mean_radius()
+    1e-2 * scene.mean_radius()
 }
 
 /// Resolve `options` for `scene`.

@@ -27,8 +27,9 @@ fn scene(spheres: &[([f64; 3], f64)]) -> Scene {
 }
 
 /// Export at tolerance `tol` (`None`: the default); every check passes and the fluid volume
-/// error is within the bound. Returns the relative fluid volume error.
-fn fluid_error(sc: &Scene, tol: Option<f64>, name: &str) -> f64 {
+/// error is within the bound. Returns the relative fluid volume error and the bound
+/// relative to the exact volume (1.05 tol·A/V).
+fn fluid_error(sc: &Scene, tol: Option<f64>, name: &str) -> (f64, f64) {
     let dir = tempfile::tempdir().unwrap();
     let opts = ExportOptions {
         tolerance: tol,
@@ -46,7 +47,17 @@ fn fluid_error(sc: &Scene, tol: Option<f64>, name: &str) -> f64 {
         e.abs() <= bound,
         "{name}: fluid volume error {e:e} m³ > bound {bound:e} m³"
     );
-    v.figures["relative_error"]
+    (v.figures["relative_error"], bound / v.figures["exact_volume_m3"])
+}
+
+/// The inscribed mesh is short by about half its bound (0.47–0.57 × tol·A/V on the REVs),
+/// never by a ball or a cap: at most 0.75 × the bound.
+fn assert_inscribed_error(what: &str, (rel, bound): (f64, f64)) {
+    println!("{what}: fluid relative error {rel:+.3e} (bound {bound:.3e})");
+    assert!(
+        rel < 0.0 && rel > -0.75 * bound,
+        "{what}: relative error {rel:e}, bound {bound:e}"
+    );
 }
 
 /// The regression scene of `tests/property.rs` with the small ball moved along the line of
@@ -63,13 +74,8 @@ fn small_ball_through_a_tiny_window() {
     for (k, delta) in [2e-3, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7].into_iter().enumerate() {
         let t = (r1 + r2 - delta) / len;
         let c: [f64; 3] = std::array::from_fn(|i| c1[i] + d[i] * t);
-        let rel = fluid_error(&scene(&[(c1, r1), (c, r2)]), None, &format!("window{k}"));
-        println!("overlap {delta:e} L: fluid relative error {rel:+.3e}");
-        // The inscribed mesh is short by about tol·A/V (~1 %), never by a ball.
-        assert!(
-            rel < 0.0 && rel > -1.5e-2,
-            "overlap {delta:e}: relative error {rel:e}"
-        );
+        let e = fluid_error(&scene(&[(c1, r1), (c, r2)]), None, &format!("window{k}"));
+        assert_inscribed_error(&format!("overlap {delta:e} L"), e);
     }
 }
 
@@ -80,12 +86,8 @@ fn ball_barely_crossing_a_side() {
     for (k, delta) in [1e-3, 1e-4, 1e-5, 1e-6].into_iter().enumerate() {
         let r = 0.2;
         let sc = scene(&[([r - delta, 0.45, 0.55], r), ([0.6, 0.5, 0.5], 0.15)]);
-        let rel = fluid_error(&sc, None, &format!("side{k}"));
-        println!("crossing {delta:e} L: fluid relative error {rel:+.3e}");
-        assert!(
-            rel < 0.0 && rel > -1.5e-2,
-            "crossing {delta:e}: relative error {rel:e}"
-        );
+        let e = fluid_error(&sc, None, &format!("side{k}"));
+        assert_inscribed_error(&format!("crossing {delta:e} L"), e);
     }
 }
 
@@ -96,7 +98,7 @@ fn ball_barely_crossing_a_side() {
 fn coarse_tolerance_random_scene() {
     let sc = random_scene(25, 4, 1e-3, 0.14e-3);
     for (k, tol) in [2e-6, 4e-6].into_iter().enumerate() {
-        let rel = fluid_error(&sc, Some(tol), &format!("coarse{k}"));
-        println!("tol {tol:e} m: fluid relative error {rel:+.3e}");
+        let (rel, bound) = fluid_error(&sc, Some(tol), &format!("coarse{k}"));
+        println!("tol {tol:e} m: fluid relative error {rel:+.3e} (bound {bound:.3e})");
     }
 }
