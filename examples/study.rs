@@ -1459,7 +1459,7 @@ fn scaling_study(o: &Opts) -> Result<()> {
                 x: Axis::log_covering(xs, 1.4),
                 y: Axis::log_covering(ys, 2.0),
                 series: &series,
-                note: Some("Exports at default settings (STL: exact engine, ASCII, tolerance 5e-3·r); each includes its checks.\nYADE points are measurements from NOTES.md §3, drawn for reference only."),
+                note: Some("Exports at default settings (STL: exact engine, ASCII, default tolerance, 1e-2·r since 2026-12-21, 5e-3·r before); each includes its checks.\nYADE points are measurements from NOTES.md §3, drawn for reference only."),
                 legend: SeriesLabelPosition::LowerRight,
             },
         )

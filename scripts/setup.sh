@@ -21,6 +21,9 @@ python3 -c 'import OCP, gmsh' 2>/dev/null || pip install --quiet cadquery-ocp gm
 command -v admesh >/dev/null 2>&1 || { export DEBIAN_FRONTEND=noninteractive; apt-get update -q && apt-get install -y -q admesh; }
 python3 -c 'import trimesh' 2>/dev/null || pip install --quiet trimesh
 python3 -c 'import numpy' 2>/dev/null || pip install --quiet numpy
+# The C++ Manifold peer of the STL speed benchmark (benches/stl_manifold3d_peer.py, tested in
+# plugins/stl/tests/peer_bench.rs): the manifold3d wheel, pinned.
+[ "$(python3 -c 'import importlib.metadata as m; print(m.version("manifold3d"))' 2>/dev/null)" = "4.0.0" ] || pip install --quiet 'manifold3d==4.0.0'
 # Sweep workflow tests (tests/sweep.rs, docs/sweeps.md): Snakemake, pinned (8.30.0 runs on CPython 3.11).
 [ "$(snakemake --version 2>/dev/null)" = "8.30.0" ] || python3 -m pip install --quiet 'snakemake==8.30.0'
 # OpenFOAM case exporter acceptance (tests/openfoam.rs, docs/openfoam.md): Debian's openfoam

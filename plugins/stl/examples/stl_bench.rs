@@ -62,7 +62,7 @@ fn main() {
             .unwrap();
         let err = v.figures["error_m3"];
         println!(
-            "| {f:.0e} | {tol:.3e} | {} | {} | {t_mesh:.2} | {t_write:.2} | {:.2} | {t_total:.2} | {:+.2e} | {:+.3} |",
+            "| {f:e} | {tol:.3e} | {} | {} | {t_mesh:.2} | {t_write:.2} | {:.2} | {t_total:.2} | {:+.2e} | {:+.3} |",
             p.fluid.tris.len(),
             p.solid.tris.len(),
             (t_total - t_mesh - t_write).max(0.0),

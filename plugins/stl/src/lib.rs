@@ -553,6 +553,18 @@ fn check_meshes(
         check::periodic_outcome(solid, ms, lo, hi),
     ];
     out.extend(check::pair_outcomes((fluid, mf, &ff), (solid, ms, &fs)));
+    if s.binary {
+        // The exact tessellation is a manifold in f64 (the ASCII files keep every bit);
+        // binary STL rounds to f32, which can merge nodes of sub-nanometre edges at
+        // near-tangent contacts. Say so where that is what broke.
+        for o in out.iter_mut().filter(|o| !o.passed && o.name == "stl-manifold") {
+            o.message.push_str(
+                " — binary STL stores f32 coordinates (~1e-7 relative), and nodes of this mesh \
+                 closer than that merged; the ASCII default writes every f64 bit (docs/stl.md, \
+                 Known issues)",
+            );
+        }
+    }
     lap("periodic, interface");
     // Exact volumes: the mesh is inscribed, every point within `tol` of the exact surface,
     // so |V_mesh − V_exact| ≤ tol · A_interface (5 % margin for the area of the mesh vs the
