@@ -425,24 +425,7 @@ impl Exporter for StlExporter {
         lap("files written, meshes checked");
         // A file whose stream did not pass the linear check (binary files, which it does not
         // cover) is read back and decoded in full.
-        let (vf, vs) = rayon::join(
-            || {
-                if f_ok {
-                    Ok(())
-                } else {
-                    verify_written(&ft, fp.temp_path(), mf)
-                }
-            },
-            || {
-                if s_ok {
-                    Ok(())
-                } else {
-                    verify_written(&st, sp.temp_path(), ms)
-                }
-            },
-        );
-        vf?;
-        vs?;
+        verify_unproven([(&ft, fp.temp_path(), mf, f_ok), (&st, sp.temp_path(), ms, s_ok)])?;
         lap("bytes verified");
         refuse_failed(&outcomes)?;
         out.push(fp);
@@ -629,6 +612,21 @@ pub(crate) fn verify_written(target: &Path, temp: &Path, m: &check::StlMesh) -> 
         .map_err(|e| e.to_string())
         .and_then(|b| check::memory::verify_bytes(&b, m))
         .map_err(|e| PluginError::CheckFailed(format!("{}: does not read back: {e}", target.display())))
+}
+
+/// [`verify_written`] for the two files of a pair `(target, temp, mesh, proven)`, in
+/// parallel, skipping those whose bytes were already proven as they were written.
+pub(crate) fn verify_unproven(files: [(&Path, &Path, &check::StlMesh, bool); 2]) -> Result<(), PluginError> {
+    let verify = |(target, temp, m, proven): (&Path, &Path, &check::StlMesh, bool)| {
+        if proven {
+            Ok(())
+        } else {
+            verify_written(target, temp, m)
+        }
+    };
+    let (a, b) = rayon::join(|| verify(files[0]), || verify(files[1]));
+    a?;
+    b
 }
 
 /// The export is refused (nothing committed) if any check failed: the first failure, named.

@@ -5,7 +5,10 @@
 use crate::check;
 #[cfg(feature = "manifold-ffi")]
 use crate::{manifold_cpp, Engine};
-use crate::{manifold_engine, manifold_weld, refuse_failed, unclipped, verify_written, write, Settings};
+use crate::{
+    manifold_engine, manifold_weld, refuse_failed, unclipped, verify_unproven, verify_written, write,
+    Settings,
+};
 use foamexport_api::plugin::output_path;
 use foamexport_api::{CheckOutcome, OutputSet, PendingFile, PluginError, Scene};
 use std::collections::BTreeMap;
@@ -86,10 +89,7 @@ pub(crate) fn export_unclipped(
     let coords = check::memory::file_coords(&surface.nodes, s.units.factor(), s.binary);
     let (class, class_pos) = check::memory::merge_nodes(&coords);
     let m = check::memory::region_stl(&class, &class_pos, &surface.mesh, s.binary);
-    std::fs::read(fp.temp_path())
-        .map_err(|e| e.to_string())
-        .and_then(|b| check::memory::verify_bytes(&b, &m))
-        .map_err(|e| PluginError::CheckFailed(format!("{}: does not read back: {e}", ft.display())))?;
+    verify_written(&ft, fp.temp_path(), &m)?;
     out.push(fp);
     Ok(outcomes)
 }
@@ -142,12 +142,7 @@ fn check_manifold(
         check::memory::region_stl(&class, &class_pos, &r.mesh, s.binary)
     };
     let (mf, ms) = rayon::join(|| decoded(&p.fluid), || decoded(&p.solid));
-    let (vf, vs) = rayon::join(
-        || verify_written(fluid.0, fluid.1, &mf),
-        || verify_written(solid.0, solid.1, &ms),
-    );
-    vf?;
-    vs?;
+    verify_unproven([(fluid.0, fluid.1, &mf, false), (solid.0, solid.1, &ms, false)])?;
     let (ff, fs) = rayon::join(|| check::figures(&mf, true), || check::figures(&ms, true));
     let b = scene.periodic_box;
     let (lo, hi) = check::box_in_file(&b, k, s.binary);
