@@ -101,6 +101,15 @@ pub(crate) fn min_angle(t: &[P; 3]) -> f64 {
     norm(cross(u, v)).atan2(dot(u, v))
 }
 
+/// One step of Marsaglia's xorshift64 (13, 7, 17): the tests' reproducible random inputs.
+#[cfg(test)]
+pub(crate) fn xorshift64(state: &mut u64) -> u64 {
+    *state ^= *state << 13;
+    *state ^= *state >> 7;
+    *state ^= *state << 17;
+    *state
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -109,12 +118,7 @@ mod tests {
     #[test]
     fn min_angle_is_the_smallest_corner() {
         let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
-        let mut rnd = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = || (crate::geom::xorshift64(&mut state) >> 11) as f64 / (1u64 << 53) as f64;
         for case in 0..100_000 {
             let mut t = [
                 [rnd(), rnd(), rnd()],

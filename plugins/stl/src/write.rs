@@ -365,12 +365,7 @@ mod tests {
     fn push_e_matches_std_e() {
         let mut rb = ryu::Buffer::new();
         let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut next = || crate::geom::xorshift64(&mut state);
         let mut vals = vec![
             0.0,
             -0.0,

@@ -276,11 +276,8 @@ mod tests {
     fn pair_test_matches_reference() {
         let mut state: u64 = 12345;
         let mut rnd = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
             // Coarse grid values: many exact coplanarities and touchings.
-            (state % 5) as f64 * 0.25
+            (crate::geom::xorshift64(&mut state) % 5) as f64 * 0.25
         };
         let verts: Vec<P> = (0..40).map(|_| [rnd(), rnd(), rnd()]).collect();
         let tris: Vec<[u32; 3]> = (0..300u32)
@@ -330,12 +327,7 @@ mod tests {
     #[test]
     fn plane_side_matches_orient3d() {
         let mut state: u64 = 0x2545_F491_4F6C_DD1D;
-        let mut rnd = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = || (crate::geom::xorshift64(&mut state) >> 11) as f64 / (1u64 << 53) as f64;
         let mut checked = [0usize; 3];
         for case in 0..200_000 {
             let scale = if case % 2 == 0 { 1e-4 } else { 1.0 };
