@@ -10,8 +10,8 @@ Prints the stage times and the fluid volume error against the exact value given 
 
 Whole-process A/B against foamexport in the same run (the figures docs/stl.md quotes):
 
-    farm-bench -n 8 --vs 'python3 benches/stl_manifold3d_peer.py r400.txt --ascii -o /tmp/peer' \
-        -- foamexport -i r400.txt --format stl -o /tmp/ours -q
+    python3 benches/ab_time.py -n 8 --a 'foamexport -i r400.txt --format stl -o /tmp/ours -q' \
+        --b 'python3 benches/stl_manifold3d_peer.py r400.txt --ascii -o /tmp/peer'
 
 Needs `pip install manifold3d numpy`. Units: metres, as in the sphere list.
 """
