@@ -72,6 +72,8 @@ fn tessellate_rounds(
     let mut round = 0;
     let mut fm: Vec<Option<FaceMesh>> = vec![None; n];
     let mut redo = vec![true; n];
+    // The round whose discretisation each face was last meshed with.
+    let mut meshed_in = vec![0usize; n];
     let d = loop {
         let d: Discretised = discretise(brep, tol, max_edge, &extra)?;
         let direct = |f: usize| -> Option<Result<FaceMesh, FaceFail>> {
@@ -92,10 +94,8 @@ fn tessellate_rounds(
         } else {
             todo.iter().map(|&f| direct(f)).collect()
         };
-        for (f, m) in fm.iter_mut().enumerate() {
-            if let (false, Some(m)) = (redo[f], m.as_mut()) {
-                m.boundary = face_loops(&brep.faces[f], &d).0;
-            }
+        for &f in &todo {
+            meshed_in[f] = round;
         }
         let mut refine = Vec::new();
         let mut failed = Vec::new();
@@ -160,6 +160,21 @@ fn tessellate_rounds(
         }
         round += 1;
     };
+    // The faces kept from an earlier round get their boundary in the final global node ids.
+    let stale: Vec<usize> = (0..n)
+        .filter(|&f| meshed_in[f] != round && fm[f].is_some())
+        .collect();
+    let boundary = |f: &usize| face_loops(&brep.faces[*f], &d).0;
+    let renumbered: Vec<Vec<u32>> = if parallel {
+        stale.par_iter().map(boundary).collect()
+    } else {
+        stale.iter().map(boundary).collect()
+    };
+    for (&f, b) in stale.iter().zip(renumbered) {
+        if let Some(m) = fm[f].as_mut() {
+            m.boundary = b;
+        }
+    }
     for map in &brep.periodic {
         let nmap = node_map(brep, map, &d);
         for &(a, b) in &map.faces {

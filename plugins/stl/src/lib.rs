@@ -406,10 +406,13 @@ impl Exporter for StlExporter {
         let st = output_path(prefix, "_solid.stl");
         // The checks of the in-memory meshes need no file: they run while the files are
         // written (the writing is partly single-threaded kernel copies), both files at once.
-        let text = (!s.binary).then(|| write::NodeText::new(&p.tess.nodes, s.units.factor()));
-        // The meshes the files decode to, built in memory (see `check::memory`): the checks
-        // run on them, and the bytes written are verified to decode to them.
-        let mm = memory_meshes(&s, &p);
+        // The node text, and the meshes the files decode to, built in memory (see
+        // `check::memory`): the checks run on them, and the bytes written are verified to
+        // decode to them. Both at once (the node merge is serial).
+        let (text, mm) = rayon::join(
+            || (!s.binary).then(|| write::NodeText::new(&p.tess.nodes, s.units.factor())),
+            || memory_meshes(&s, &p),
+        );
         let (mf, ms) = (&mm.fluid, &mm.solid);
         let (written, outcomes) = rayon::join(
             || {
@@ -457,6 +460,9 @@ fn stage_clock() -> impl Fn(&str) {
 struct MemoryMeshes {
     fluid: check::StlMesh,
     solid: check::StlMesh,
+    /// Node class of each vertex of `fluid` / `solid`.
+    fluid_class: Vec<u32>,
+    solid_class: Vec<u32>,
     class: Vec<u32>,
     class_pos: Vec<geom::P>,
 }
@@ -465,13 +471,15 @@ fn memory_meshes(s: &Settings, p: &MeshedPair) -> MemoryMeshes {
     let coords = check::memory::file_coords(&p.tess.nodes, s.units.factor(), s.binary);
     let (class, class_pos) = check::memory::merge_nodes(&coords);
     drop(coords);
-    let (fluid, solid) = rayon::join(
-        || check::memory::region_stl(&class, &class_pos, &p.fluid, s.binary),
-        || check::memory::region_stl(&class, &class_pos, &p.solid, s.binary),
+    let ((fluid, fluid_class), (solid, solid_class)) = rayon::join(
+        || check::memory::region_stl_with_classes(&class, &class_pos, &p.fluid, s.binary),
+        || check::memory::region_stl_with_classes(&class, &class_pos, &p.solid, s.binary),
     );
     MemoryMeshes {
         fluid,
         solid,
+        fluid_class,
+        solid_class,
         class,
         class_pos,
     }
@@ -516,6 +524,18 @@ fn check_meshes(
     let (mf, ms) = (&mm.fluid, &mm.solid);
     let (mut ff, mut fs) = rayon::join(|| check::figures(mf, false), || check::figures(ms, false));
     lap("topology");
+    // The serial checks first, while the files are still being written on the other core;
+    // the self-intersection test is parallel and takes up the cores the writing frees.
+    let b = p.brep.periodic_box;
+    let k = s.units.factor();
+    let (lo, hi) = check::box_in_file(&b, k, s.binary);
+    let periodic = [
+        check::periodic_outcome(fluid, mf, lo, hi),
+        check::periodic_outcome(solid, ms, lo, hi),
+    ];
+    let classes = [&mm.fluid_class[..], &mm.solid_class[..]];
+    let pair = check::pair::pair_outcomes_with_classes((fluid, mf, &ff), (solid, ms, &fs), Some(classes));
+    lap("periodic, interface");
     let regions = [&p.brep.fluid.faces[..], &p.brep.solid.faces[..]];
     let [xf, xs] =
         check::memory::union_crossings(&p.tess, regions, &p.dropped_faces, &mm.class, &mm.class_pos)
@@ -526,16 +546,12 @@ fn check_meshes(
     ff.self_intersections = xf;
     fs.self_intersections = xs;
     lap("self-intersections");
-    let b = p.brep.periodic_box;
-    let k = s.units.factor();
-    let (lo, hi) = check::box_in_file(&b, k, s.binary);
     let mut out = vec![
         check::manifold_outcome(fluid, &ff),
         check::manifold_outcome(solid, &fs),
-        check::periodic_outcome(fluid, mf, lo, hi),
-        check::periodic_outcome(solid, ms, lo, hi),
     ];
-    out.extend(check::pair_outcomes((fluid, mf, &ff), (solid, ms, &fs)));
+    out.extend(periodic);
+    out.extend(pair);
     if s.binary {
         // The exact tessellation is a manifold in f64 (the ASCII files keep every bit);
         // binary STL rounds to f32, which can merge nodes of sub-nanometre edges at
@@ -548,7 +564,6 @@ fn check_meshes(
             );
         }
     }
-    lap("periodic, interface");
     // Exact volumes: the mesh is inscribed, every point within `tol` of the exact surface,
     // so |V_mesh − V_exact| ≤ tol · A_interface (5 % margin for the area of the mesh vs the
     // exact one), plus the B-rep's tangency-policy bound, plus f32 rounding for binary.

@@ -20,12 +20,12 @@ pub(crate) fn mesh_plane(
     max_points: usize,
 ) -> Result<FaceMesh, FaceFail> {
     let face = &brep.faces[face_id];
-    let (boundary, loops, chord_edge) = face_loops(face, d);
+    let (boundary, loops, chord_edges) = face_loops(face, d);
     let (i, j) = ((axis + 1) % 3, (axis + 2) % 3);
     let pos: Vec<P> = boundary.iter().map(|&g| d.nodes[g as usize]).collect();
     let sides = vec![0u8; pos.len()];
     let chart: Vec<[f64; 2]> = pos.iter().map(|p| [p[i], p[j]]).collect();
-    let mut cdt = FaceCdt::new(&chart, pos, sides, &loops).map_err(|f| fail(f, &chord_edge))?;
+    let mut cdt = FaceCdt::new(&chart, pos, sides, &loops).map_err(|f| fail(f, &loops, &chord_edges))?;
     let plane = plane_value(brep, axis, max);
     if let Some(me) = max_edge {
         cdt.refine(

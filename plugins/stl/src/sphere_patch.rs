@@ -407,7 +407,7 @@ pub(crate) fn mesh_sphere(
     max_points: usize,
 ) -> Result<FaceMesh, FaceFail> {
     let face = &brep.faces[face_id];
-    let (boundary, loops, chord_edge) = face_loops(face, d);
+    let (boundary, loops, chord_edges) = face_loops(face, d);
     let pos: Vec<P> = boundary.iter().map(|&g| d.nodes[g as usize]).collect();
     let sides: Vec<u8> = boundary.iter().map(|&g| d.sides[g as usize]).collect();
     let pole = choose_pole(brep, face, centre, r, &pos, &loops)
@@ -415,7 +415,7 @@ pub(crate) fn mesh_sphere(
     let ch = Chart::new(centre, r, pole);
     let chart: Vec<[f64; 2]> = pos.iter().map(|p| ch.project(*p)).collect();
     let seeds = lattice_seeds(&ch, tol, max_edge, &pos, &chart, &loops, max_points);
-    let mut cdt = FaceCdt::new(&chart, pos, sides, &loops).map_err(|f| fail(f, &chord_edge))?;
+    let mut cdt = FaceCdt::new(&chart, pos, sides, &loops).map_err(|f| fail(f, &loops, &chord_edges))?;
     cdt.seed(&seeds, |z| ch.lift(z))?;
     let slack = tol * (1.0 + 1e-9);
     let left = cdt.refine(

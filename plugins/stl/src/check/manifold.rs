@@ -89,6 +89,9 @@ fn bucket_sort<T: Ord + Copy + Default>(
 }
 
 /// Topology and geometry figures of `m` (with the self-intersection count when asked).
+///
+/// One sort of the corners by vertex decides a closed oriented manifold ([`fans`]); only a
+/// mesh that is not one gets its defects counted by the three sorts of [`defects`].
 pub fn figures(m: &StlMesh, self_intersection: bool) -> Figures {
     let mut f = Figures {
         triangles: m.tris.len(),
@@ -96,7 +99,18 @@ pub fn figures(m: &StlMesh, self_intersection: bool) -> Figures {
         min_angle_deg: 180.0,
         ..Default::default()
     };
-    let nv = m.verts.len();
+    geometry(m, &mut f);
+    if !fans(m, &mut f) {
+        defects(m, &mut f);
+    }
+    if self_intersection {
+        f.self_intersections = super::intersect::self_intersections(m);
+    }
+    f
+}
+
+/// Volume, area, degenerate triangles and the minimum angle.
+fn geometry(m: &StlMesh, f: &mut Figures) {
     let pos = |i: u32| m.verts[i as usize];
     // Reference point for volumes: the bounding-box centre (better conditioning).
     let (lo, hi) = bbox(&m.verts);
@@ -120,6 +134,84 @@ pub fn figures(m: &StlMesh, self_intersection: bool) -> Figures {
         }
     }
     f.volume = vol;
+}
+
+/// The fast path of the topology figures, for a closed oriented manifold; `false` (and `f`'s
+/// topology untouched) when `m` is not one.
+///
+/// The corners `(v, p, q, t)` of the triangles, sorted by vertex: at each vertex, the
+/// seconds `p` are the heads of its outgoing half-edges and the thirds `q` the tails of its
+/// incoming ones. When at every vertex the seconds are distinct and the link p → q is a
+/// single cycle through all of them (the fan is one disk), the thirds are a permutation of
+/// the seconds, so each half-edge v → p occurs once and its twin p → v once: every edge is
+/// in exactly two triangles with opposite directions, the manifold condition that
+/// [`defects`] counts the violations of. Consecutive corners of a fan share an edge, so the
+/// walk also joins the shells. A duplicate triangle of such a mesh can only be the other
+/// half of a two-triangle shell (all three of its edges are used twice already), so the
+/// duplicates are those shells.
+fn fans(m: &StlMesh, f: &mut Figures) -> bool {
+    let nv = m.verts.len();
+    let corners = m
+        .tris
+        .iter()
+        .enumerate()
+        .flat_map(|(ti, t)| (0..3).map(move |k| (t[k], t[(k + 1) % 3], t[(k + 2) % 3], ti as u32)));
+    let (corners, start) = bucket_sort(corners, |c| c.0, nv);
+    let mut parent: Vec<u32> = (0..m.tris.len() as u32).collect();
+    for v in 0..nv {
+        let g = &corners[start[v] as usize..start[v + 1] as usize];
+        if g.is_empty() {
+            continue;
+        }
+        if g.windows(2).any(|w| w[0].1 == w[1].1) {
+            return false;
+        }
+        // Walk the fan from g[0]: g.len() steps must return to it and not before.
+        let mut at = 0;
+        for step in 1..=g.len() {
+            let Ok(next) = g.binary_search_by(|c| c.1.cmp(&g[at].2)) else {
+                return false;
+            };
+            if (next == 0) != (step == g.len()) {
+                return false;
+            }
+            let (x, y) = (find(&mut parent, g[at].3), find(&mut parent, g[next].3));
+            if x != y {
+                parent[x as usize] = y;
+            }
+            at = next;
+        }
+    }
+    let mut comp_v = vec![0usize; m.tris.len()];
+    let mut comp_f = vec![0usize; m.tris.len()];
+    for t in 0..m.tris.len() as u32 {
+        let r = find(&mut parent, t);
+        comp_f[r as usize] += 1;
+    }
+    for v in 0..nv {
+        if start[v] < start[v + 1] {
+            let r = find(&mut parent, corners[start[v] as usize].3);
+            comp_v[r as usize] += 1;
+        }
+    }
+    f.edges = corners.len() / 2;
+    for (nvc, &nf) in comp_v.iter().zip(&comp_f) {
+        if nf == 0 {
+            continue;
+        }
+        f.shells += 1;
+        f.duplicates += usize::from(nf == 2);
+        let chi = *nvc as i64 - (3 * nf / 2) as i64 + nf as i64;
+        f.euler += chi;
+        f.genus += (2 - chi) / 2;
+    }
+    true
+}
+
+/// The topology figures with every defect counted: three sorts (triangles, half-edges,
+/// corners). For meshes that [`fans`] refuses, and the reference it is tested against.
+fn defects(m: &StlMesh, f: &mut Figures) {
+    let nv = m.verts.len();
     // Duplicates.
     let canon = m.tris.iter().map(|t| {
         let mut s = *t;
@@ -220,10 +312,6 @@ pub fn figures(m: &StlMesh, self_intersection: bool) -> Figures {
         f.euler += chi;
         f.genus += (2 - chi) / 2;
     }
-    if self_intersection {
-        f.self_intersections = super::intersect::self_intersections(m);
-    }
-    f
 }
 
 /// `stl-manifold` outcome for one file.
@@ -273,4 +361,119 @@ pub fn manifold_outcome(file: &Path, f: &Figures) -> CheckOutcome {
         }
     );
     outcome("stl-manifold", file, passed, fig, message)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::P;
+
+    /// Figures by the three-sort reference alone.
+    fn reference(m: &StlMesh) -> Figures {
+        let mut f = Figures {
+            triangles: m.tris.len(),
+            vertices: m.verts.len(),
+            min_angle_deg: 180.0,
+            ..Default::default()
+        };
+        geometry(m, &mut f);
+        defects(m, &mut f);
+        f
+    }
+
+    fn octahedron(shift: f64) -> (Vec<P>, Vec<[u32; 3]>) {
+        let v = vec![
+            [1.0 + shift, 0.0, 0.0],
+            [-1.0 + shift, 0.0, 0.0],
+            [shift, 1.0, 0.0],
+            [shift, -1.0, 0.0],
+            [shift, 0.0, 1.0],
+            [shift, 0.0, -1.0],
+        ];
+        let t = vec![
+            [0, 2, 4],
+            [2, 1, 4],
+            [1, 3, 4],
+            [3, 0, 4],
+            [2, 0, 5],
+            [1, 2, 5],
+            [3, 1, 5],
+            [0, 3, 5],
+        ];
+        (v, t)
+    }
+
+    fn mesh(verts: Vec<P>, tris: Vec<[u32; 3]>) -> StlMesh {
+        let n = tris.len();
+        StlMesh {
+            verts,
+            tris,
+            patch_names: vec![String::new()],
+            patch: vec![0; n],
+            binary: false,
+        }
+    }
+
+    /// Two octahedra; `touch`: the second shares the first's vertex 0 (a bow-tie vertex).
+    fn two(touch: bool) -> StlMesh {
+        let (mut v, mut t) = octahedron(0.0);
+        let (v2, t2) = octahedron(if touch { 2.0 } else { 5.0 });
+        let base = v.len() as u32;
+        let map = |i: u32| if touch && i == 1 { 0 } else { base + i };
+        v.extend(v2);
+        t.extend(t2.iter().map(|tr| tr.map(map)));
+        mesh(v, t)
+    }
+
+    /// The one-sort fast path gives the reference's figures on closed manifolds (and the
+    /// defects of the rest through the fallback), and refuses every broken case.
+    #[test]
+    fn fast_topology_matches_reference() {
+        let golden = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/stl");
+        let mut cases: Vec<(&str, StlMesh, bool)> = vec![
+            (
+                "octahedron",
+                {
+                    let (v, t) = octahedron(0.0);
+                    mesh(v, t)
+                },
+                true,
+            ),
+            ("two octahedra", two(false), true),
+            ("bow-tie", two(true), false),
+        ];
+        for name in ["small_fluid.stl", "small_solid.stl"] {
+            let m = super::super::read_stl(&golden.join(name)).unwrap();
+            cases.push(("golden", m, true));
+        }
+        let base = cases[4].1.clone();
+        let mut holed = base.clone();
+        holed.tris.remove(17);
+        cases.push(("a triangle removed", holed, false));
+        let mut flipped = base.clone();
+        flipped.tris[5].swap(1, 2);
+        cases.push(("a triangle flipped", flipped, false));
+        let mut twice = base.clone();
+        twice.tris.push(twice.tris[9]);
+        cases.push(("a triangle twice", twice, false));
+        let mut pillow = base.clone();
+        let n = pillow.verts.len() as u32;
+        pillow
+            .verts
+            .extend([[9.0, 0.0, 0.0], [9.0, 1.0, 0.0], [9.0, 0.0, 1.0]]);
+        pillow.tris.push([n, n + 1, n + 2]);
+        pillow.tris.push([n, n + 2, n + 1]);
+        cases.push(("plus a two-triangle shell", pillow, true));
+        for (name, m, manifold) in &cases {
+            let (fast, reference) = (figures(m, false), reference(m));
+            assert_eq!(format!("{fast:?}"), format!("{reference:?}"), "{name}");
+            let mut probe = Figures::default();
+            assert_eq!(fans(m, &mut probe), *manifold, "{name}");
+            let defects = fast.bad_edges + fast.misoriented_edges + fast.bowtie_vertices;
+            assert_eq!(defects == 0, *manifold, "{name}: {fast:?}");
+        }
+        assert_eq!(figures(&cases[1].1, false).shells, 2);
+        let pillow = &cases[cases.len() - 1].1;
+        assert_eq!(figures(pillow, false).duplicates, 1);
+    }
 }

@@ -49,6 +49,19 @@ pub fn merge_nodes(coords: &[P]) -> (Vec<u32>, Vec<P>) {
 
 /// The mesh a reader gets from the file written for `region` (see the module doc).
 pub fn region_stl(class: &[u32], class_pos: &[P], region: &RegionMesh, binary: bool) -> StlMesh {
+    region_stl_with_classes(class, class_pos, region, binary).0
+}
+
+/// [`region_stl`] and the node class of each of its vertices: vertices of two such meshes
+/// have equal coordinates exactly when their classes are equal, so the classes stand in for
+/// the coordinates where the two files are compared (`check::pair`).
+pub fn region_stl_with_classes(
+    class: &[u32],
+    class_pos: &[P],
+    region: &RegionMesh,
+    binary: bool,
+) -> (StlMesh, Vec<u32>) {
+    let mut classes = Vec::new();
     let mut out = StlMesh {
         binary,
         ..Default::default()
@@ -79,13 +92,14 @@ pub fn region_stl(class: &[u32], class_pos: &[P], region: &RegionMesh, binary: b
             if local[c] == u32::MAX {
                 local[c] = out.verts.len() as u32;
                 out.verts.push(class_pos[c]);
+                classes.push(c as u32);
             }
             local[c]
         });
         out.tris.push(t);
         out.patch.push(cur);
     }
-    out
+    (out, classes)
 }
 
 /// Whether `a` and `b` are the same decoded mesh, coordinates to the bit.
