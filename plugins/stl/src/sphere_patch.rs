@@ -283,37 +283,79 @@ fn lattice_seeds(
 
 /// Boundary chords (3D segments) on a grid of cell `h`: each chord is listed in every cell
 /// its bounding box, widened by `h/2`, overlaps, so a point's own cell lists every chord
-/// within `h/2` of it. The (cell, chord) entries are one sorted vector, searched by cell:
-/// no hashing and no allocation per cell.
+/// within `h/2` of it. The (cell, chord) entries are one vector sorted by the cell's index
+/// in the grid's box (one integer), searched by cell: no hashing, no allocation per cell.
+/// Cells per axis of a [`ChordGrid`] key: three axes fit one `u64`.
+const MAX_DIM: i64 = 1 << 21;
+
+/// The key of `cell` (inside the box from `lo`, `dims` cells): its index in the box, the
+/// offsets clamped to `dims`.
+fn cell_key(cell: [i64; 3], lo: [i64; 3], dims: [i64; 3]) -> u64 {
+    let k = [0, 1, 2].map(|c| cell[c].saturating_sub(lo[c]).clamp(0, dims[c] - 1));
+    ((k[0] * dims[1] + k[1]) * dims[2] + k[2]) as u64
+}
+
 struct ChordGrid<'a> {
     chords: &'a [(P, P)],
     h: f64,
-    entries: Vec<([i64; 3], u32)>,
+    /// First and last cell of the grid's box, and its size in cells (at most `MAX_DIM`).
+    lo: [i64; 3],
+    hi: [i64; 3],
+    dims: [i64; 3],
+    entries: Vec<(u64, u32)>,
 }
 
 impl<'a> ChordGrid<'a> {
     fn new(chords: &'a [(P, P)], h: f64) -> Self {
-        let mut entries = Vec::with_capacity(4 * chords.len());
-        for (k, &(b0, b1)) in chords.iter().enumerate() {
+        let cells = |&(b0, b1): &(P, P)| {
             let lo = [0, 1, 2].map(|c| ((b0[c].min(b1[c]) - 0.5 * h) / h).floor() as i64);
             let hi = [0, 1, 2].map(|c| ((b0[c].max(b1[c]) + 0.5 * h) / h).floor() as i64);
+            (lo, hi)
+        };
+        let (mut lo, mut hi) = ([i64::MAX; 3], [i64::MIN; 3]);
+        for ch in chords {
+            let (a, b) = cells(ch);
+            for c in 0..3 {
+                lo[c] = lo[c].min(a[c]);
+                hi[c] = hi[c].max(b[c]);
+            }
+        }
+        // The box spans the sphere (the chords lie on it) in cells of the seeding spacing,
+        // which `lattice_seeds` bounds (≲ 10⁴ cells per axis). Beyond `MAX_DIM` cells an
+        // axis would share keys between cells: a cell then lists more chords than its own,
+        // which `within` tests exactly all the same.
+        let dims = [0, 1, 2].map(|c| hi[c].saturating_sub(lo[c]).saturating_add(1).clamp(1, MAX_DIM));
+        let mut entries = Vec::with_capacity(4 * chords.len());
+        for (k, ch) in chords.iter().enumerate() {
+            let (a, b) = cells(ch);
             // A chord longer than a few cells (never at the seeding spacing) is listed in
             // its whole box; bounded by the box of the sphere.
-            for x in lo[0]..=hi[0] {
-                for y in lo[1]..=hi[1] {
-                    for z in lo[2]..=hi[2] {
-                        entries.push(([x, y, z], k as u32));
+            for x in a[0]..=b[0] {
+                for y in a[1]..=b[1] {
+                    for z in a[2]..=b[2] {
+                        entries.push((cell_key([x, y, z], lo, dims), k as u32));
                     }
                 }
             }
         }
         entries.sort_unstable();
-        Self { chords, h, entries }
+        Self {
+            chords,
+            h,
+            lo,
+            hi,
+            dims,
+            entries,
+        }
     }
 
     /// Whether a chord passes within `√d2` (≤ h/2) of `p`.
     fn within(&self, p: P, d2: f64) -> bool {
-        let key = [0, 1, 2].map(|c| (p[c] / self.h).floor() as i64);
+        let cell = [0, 1, 2].map(|c| (p[c] / self.h).floor() as i64);
+        if (0..3).any(|c| cell[c] < self.lo[c] || cell[c] > self.hi[c]) {
+            return false; // no chord is listed outside the grid's box
+        }
+        let key = cell_key(cell, self.lo, self.dims);
         let start = self.entries.partition_point(|e| e.0 < key);
         self.entries[start..]
             .iter()
@@ -455,6 +497,62 @@ pub(crate) fn mesh_sphere(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `ChordGrid::within` agrees with testing every chord: chords on a sphere off the
+    /// origin (negative cells too), queries on and near it, clearances up to h/2.
+    #[test]
+    fn chord_grid_finds_every_chord_within_reach() {
+        fn rnd(state: &mut u64) -> f64 {
+            (crate::geom::xorshift64(state) >> 11) as f64 / (1u64 << 53) as f64
+        }
+        let st = &mut 0x9E37_79B9_7F4A_7C15u64;
+        let (c, r, h) = ([-3.0e-4, 1.0e-4, 2.0e-4], 2.0e-4, 3.0e-5);
+        let on_sphere = |st: &mut u64, jitter: f64| {
+            let (z, phi) = (2.0 * rnd(st) - 1.0, 2.0 * std::f64::consts::PI * rnd(st));
+            let rho = (1.0 - z * z).sqrt();
+            let rr = r * (1.0 + jitter * (2.0 * rnd(st) - 1.0));
+            [
+                c[0] + rr * rho * phi.cos(),
+                c[1] + rr * rho * phi.sin(),
+                c[2] + rr * z,
+            ]
+        };
+        let chords: Vec<(P, P)> = (0..300)
+            .map(|_| {
+                let a = on_sphere(st, 0.0);
+                let step = [0, 1, 2].map(|_| (2.0 * rnd(st) - 1.0) * 1.5 * h);
+                (a, add(a, step))
+            })
+            .collect();
+        let grid = ChordGrid::new(&chords, h);
+        let near = |p: P, d2: f64| {
+            chords.iter().any(|&(b0, b1)| {
+                let e = sub(b1, b0);
+                let w = sub(p, b0);
+                let ee = dot(e, e);
+                let t = if ee > 0.0 {
+                    (dot(w, e) / ee).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let d = sub(w, scale(e, t));
+                dot(d, d) < d2
+            })
+        };
+        let mut hits = [0usize; 2];
+        for k in 0..20_000 {
+            let p = if k % 10 == 0 {
+                [rnd(st), rnd(st), rnd(st)].map(|x| (x - 0.5) * 1e-3)
+            } else {
+                on_sphere(st, 0.05)
+            };
+            let d2 = (0.5 * h * rnd(st)).powi(2);
+            let want = near(p, d2);
+            assert_eq!(grid.within(p, d2), want, "{p:?} {d2}");
+            hits[usize::from(want)] += 1;
+        }
+        assert!(hits.iter().all(|&n| n > 500), "{hits:?}");
+    }
 
     /// Chart positions of `t`, reordered so that the chart triangle is counter-clockwise.
     fn ccw(ch: &Chart, mut t: [P; 3]) -> ([P; 3], [[f64; 2]; 3]) {

@@ -38,14 +38,52 @@ pub fn push_e(buf: &mut Vec<u8>, x: f64, rb: &mut ryu::Buffer) {
     }
 }
 
-/// [`push_e`] for an `f32`: exactly Rust's `{:e}` of `x` (the shortest digits that read back
-/// to the same f32). Facet normals are written so: they are redundant in STL (readers
-/// recompute them or check them to ~1e-3), binary STL stores them as f32 too, and the 9
-/// digits instead of 17 make the ASCII files ~7 % smaller.
-pub fn push_e32(buf: &mut Vec<u8>, x: f32, rb: &mut ryu::Buffer) {
-    use std::io::Write as _;
-    if !x.is_finite() || !push_sci(buf, rb.format_finite(x).as_bytes(), (x as f64).abs()) {
-        let _ = write!(buf, "{x:e}");
+/// Append a unit-vector component `x` (a facet normal's) as `d.dddddde-k`: seven
+/// significant digits, 0 ≤ k ≤ 7 (`1.000000e0`, `-5.773503e-1`), and `0e0` below 1e-7 in
+/// magnitude (or not finite). STL normals are redundant (readers recompute them or check
+/// them to ~1e-3), and seven digits are finer than binary STL's f32; integer formatting
+/// instead of shortest round-trip digits made the normals ~4× cheaper to write. The
+/// reversed triangle's normal (the solid's interface) reads as this text with the sign
+/// flipped: the cross product of the swapped edges is the exact negation.
+pub fn push_unit(buf: &mut Vec<u8>, x: f64) {
+    let ax = x.abs();
+    if !(ax >= 1e-7) {
+        buf.extend_from_slice(b"0e0");
+        return;
+    }
+    if x < 0.0 {
+        buf.push(b'-');
+    }
+    let ax = ax.min(1.0);
+    // 10^-k ≤ ax < 10^(1-k) (k = 0: ax = 1); powers of ten up to 1e13 are exact.
+    const TEN: [f64; 15] = [
+        1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14,
+    ];
+    let mut k = 0;
+    while k < 7 && ax * TEN[k] < 1.0 {
+        k += 1;
+    }
+    let mut m = (ax * TEN[k + 6]).round() as u32;
+    if m >= 10_000_000 {
+        // Rounded up to the next power of ten.
+        m = 1_000_000;
+        k -= 1;
+    }
+    let mut d = [0u8; 8];
+    let mut r = m;
+    for i in (0..7).rev() {
+        let idx = if i == 0 { 0 } else { i + 1 };
+        d[idx] = b'0' + (r % 10) as u8;
+        r /= 10;
+    }
+    d[1] = b'.';
+    buf.extend_from_slice(&d);
+    match k {
+        0 => buf.extend_from_slice(b"e0"),
+        _ => {
+            buf.extend_from_slice(b"e-");
+            buf.push(b'0' + k as u8);
+        }
     }
 }
 
@@ -225,7 +263,6 @@ impl NodeText {
 }
 
 fn facets(buf: &mut Vec<u8>, nodes: &[P], nt: &NodeText, tris: &[(u8, [u32; 3])], s: f64) {
-    let mut rb = ryu::Buffer::new();
     for &(_, tr) in tris {
         let t = [
             scaled(nodes[tr[0] as usize], s),
@@ -234,11 +271,11 @@ fn facets(buf: &mut Vec<u8>, nodes: &[P], nt: &NodeText, tris: &[(u8, [u32; 3])]
         ];
         let n = unit_normal(&t);
         buf.extend_from_slice(b"facet normal ");
-        push_e32(buf, n[0] as f32, &mut rb);
+        push_unit(buf, n[0]);
         buf.push(b' ');
-        push_e32(buf, n[1] as f32, &mut rb);
+        push_unit(buf, n[1]);
         buf.push(b' ');
-        push_e32(buf, n[2] as f32, &mut rb);
+        push_unit(buf, n[2]);
         buf.extend_from_slice(b"\nouter loop\n");
         for &v in &tr {
             buf.extend_from_slice(b"vertex ");
@@ -399,22 +436,58 @@ mod tests {
             super::push_e(&mut buf, x, &mut rb);
             assert_eq!(std::str::from_utf8(&buf).unwrap(), format!("{x:e}"), "{x:?}");
         }
-        // The f32 form (facet normals): every f32 bit pattern class, and the f32 roundings of
-        // the values above (unit-normal components among them).
-        let mut n32 = 0;
-        for &x in &vals {
-            for y in [x as f32, f32::from_bits((x.to_bits() >> 32) as u32)] {
-                if !y.is_finite() {
-                    continue;
-                }
-                buf.clear();
-                super::push_e32(&mut buf, y, &mut rb);
-                let text = std::str::from_utf8(&buf).unwrap();
-                assert_eq!(text, format!("{y:e}"), "{y:?}");
-                assert_eq!(text.parse::<f32>().unwrap().to_bits(), y.to_bits());
-                n32 += 1;
-            }
+    }
+
+    /// Normal components: seven significant digits (relative error ≤ 5e-7 after parsing),
+    /// `0e0` below 1e-7, and the negation's text is the text with a leading `-`.
+    #[test]
+    fn unit_components_keep_seven_digits() {
+        let mut state: u64 = 0xD1B5_4A32_D192_ED03;
+        let mut vals: Vec<f64> = vec![
+            1.0,
+            0.1,
+            0.01,
+            1e-7,
+            9.9999996e-8,
+            0.99999995,
+            0.099999995,
+            0.5,
+            1.0 - 1e-17,
+        ];
+        for k in 0..200_000 {
+            let u = (crate::geom::xorshift64(&mut state) >> 11) as f64 / (1u64 << 53) as f64;
+            vals.push(u * 10f64.powi(-(k % 9)));
         }
-        assert!(n32 > 1_000_000);
+        let mut buf = Vec::new();
+        for &x in &vals {
+            for y in [x, -x] {
+                buf.clear();
+                super::push_unit(&mut buf, y);
+                let text = std::str::from_utf8(&buf).unwrap();
+                let back: f64 = text.parse().unwrap();
+                if y.abs() < 1e-7 {
+                    assert_eq!(text, "0e0", "{y:e}");
+                } else {
+                    assert!((back - y).abs() <= 5.0000001e-7 * y.abs(), "{y:e} -> {text}");
+                    let (m, e) = text.trim_start_matches('-').split_once('e').unwrap();
+                    assert_eq!(m.len(), 8, "{text}");
+                    assert!((-7..=0).contains(&e.parse::<i32>().unwrap()), "{text}");
+                }
+            }
+            buf.clear();
+            super::push_unit(&mut buf, x);
+            let pos = String::from_utf8(buf.clone()).unwrap();
+            buf.clear();
+            super::push_unit(&mut buf, -x);
+            let neg = String::from_utf8(buf.clone()).unwrap();
+            assert_eq!(
+                neg,
+                if pos == "0e0" {
+                    pos.clone()
+                } else {
+                    format!("-{pos}")
+                }
+            );
+        }
     }
 }
