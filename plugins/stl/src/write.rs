@@ -47,7 +47,7 @@ pub fn push_e(buf: &mut Vec<u8>, x: f64, rb: &mut ryu::Buffer) {
 /// flipped: the cross product of the swapped edges is the exact negation.
 pub fn push_unit(buf: &mut Vec<u8>, x: f64) {
     let ax = x.abs();
-    if !(ax >= 1e-7) {
+    if ax.is_nan() || ax < 1e-7 {
         buf.extend_from_slice(b"0e0");
         return;
     }
