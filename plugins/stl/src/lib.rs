@@ -529,12 +529,17 @@ fn check_meshes(
     let b = p.brep.periodic_box;
     let k = s.units.factor();
     let (lo, hi) = check::box_in_file(&b, k, s.binary);
-    let periodic = [
-        check::periodic_outcome(fluid, mf, lo, hi),
-        check::periodic_outcome(solid, ms, lo, hi),
-    ];
     let classes = [&mm.fluid_class[..], &mm.solid_class[..]];
-    let pair = check::pair::pair_outcomes_with_classes((fluid, mf, &ff), (solid, ms, &fs), Some(classes));
+    let (periodic, pair) = rayon::join(
+        || {
+            let (a, b) = rayon::join(
+                || check::periodic_outcome(fluid, mf, lo, hi),
+                || check::periodic_outcome(solid, ms, lo, hi),
+            );
+            [a, b]
+        },
+        || check::pair::pair_outcomes_with_classes((fluid, mf, &ff), (solid, ms, &fs), Some(classes)),
+    );
     lap("periodic, interface");
     let regions = [&p.brep.fluid.faces[..], &p.brep.solid.faces[..]];
     let [xf, xs] =

@@ -176,23 +176,28 @@ pub fn crossings(verts: &[P], tris: &[[u32; 3]], sets: Option<&[u8]>) -> [usize;
     }
     groups
         .par_iter()
-        .map(|&(i, j)| {
+        .map_init(Vec::new, |cell_boxes: &mut Vec<(P, P, u8, u32)>, &(i, j)| {
             let key = entries[i].0 as i64;
+            // The cell's boxes side by side: its ~k²/2 candidate pairs then read no global
+            // array; only the pairs whose boxes overlap load their triangles.
+            cell_boxes.clear();
+            cell_boxes.extend(entries[i..j].iter().map(|&(_, t)| {
+                let b = &tb[t as usize];
+                (b.0, b.1, set(t as usize), t)
+            }));
             let mut count = [0usize; 2];
-            for a in i..j {
-                for b in a + 1..j {
-                    let (ta, tb2) = (entries[a].1 as usize, entries[b].1 as usize);
-                    let both = set(ta) & set(tb2);
+            for (a, &(alo, ahi, aset, ta)) in cell_boxes.iter().enumerate() {
+                for &(blo, bhi, bset, tb2) in &cell_boxes[a + 1..] {
+                    let both = aset & bset;
                     if both == 0 {
                         continue;
                     }
-                    let (ba, bb) = (&tb[ta], &tb[tb2]);
-                    if (0..3).any(|k| ba.1[k] < bb.0[k] || bb.1[k] < ba.0[k]) {
+                    if (0..3).any(|k| ahi[k] < blo[k] || bhi[k] < alo[k]) {
                         continue;
                     }
                     // Test the pair only in the first cell both boxes share.
                     let first = {
-                        let (ca, cb) = (&c0[ta], &c0[tb2]);
+                        let (ca, cb) = (&c0[ta as usize], &c0[tb2 as usize]);
                         let x = ca[0].max(cb[0]);
                         let y = ca[1].max(cb[1]);
                         let z = ca[2].max(cb[2]);
@@ -201,7 +206,7 @@ pub fn crossings(verts: &[P], tris: &[[u32; 3]], sets: Option<&[u8]>) -> [usize;
                     if first != key {
                         continue;
                     }
-                    if tri_pair_crosses(verts, tris, &planes, ta, tb2) {
+                    if tri_pair_crosses(verts, tris, &planes, ta as usize, tb2 as usize) {
                         count[0] += usize::from(both & 1);
                         count[1] += usize::from(both >> 1 & 1);
                     }
@@ -214,38 +219,44 @@ pub fn crossings(verts: &[P], tris: &[[u32; 3]], sets: Option<&[u8]>) -> [usize;
 
 fn tri_pair_crosses(verts: &[P], tris: &[[u32; 3]], planes: &[Plane], a: usize, b: usize) -> bool {
     let (ta, tb) = (tris[a], tris[b]);
-    let shared = ta.iter().filter(|v| tb.contains(v)).count();
-    if shared >= 2 {
+    let in_b = |v: u32| v == tb[0] || v == tb[1] || v == tb[2];
+    let shared = [in_b(ta[0]), in_b(ta[1]), in_b(ta[2])];
+    let corners = |t: [u32; 3]| t.map(|i| verts[i as usize]);
+    let (pa, pb) = (corners(ta), corners(tb));
+    match shared.iter().filter(|&&s| s).count() {
+        0 => {
+            // Every edge of each against the other (`seg_crosses`), the side of each vertex
+            // against the other's plane computed once.
+            let all = |t: &[P; 3], u: &[P; 3], plane: &Plane| {
+                let s = [0, 1, 2].map(|k| plane.side(*u, t[k]));
+                (0..3).any(|k| edge_crosses(t[k], t[(k + 1) % 3], s[k], s[(k + 1) % 3], u))
+            };
+            all(&pa, &pb, &planes[b]) || all(&pb, &pa, &planes[a])
+        }
+        1 => {
+            // One shared vertex: only the edge of each opposite it can cross the other.
+            let ka = shared.iter().position(|&s| s).unwrap_or(0);
+            let kb = tb.iter().position(|&v| v == ta[ka]).unwrap_or(0);
+            let far = |t: &[P; 3], k: usize, u: &[P; 3], plane: &Plane| {
+                let (p, q) = (t[(k + 1) % 3], t[(k + 2) % 3]);
+                edge_crosses(p, q, plane.side(*u, p), plane.side(*u, q), u)
+            };
+            far(&pa, ka, &pb, &planes[b]) || far(&pb, kb, &pa, &planes[a])
+        }
+        _ => false, // an edge (or all) shared: not tested
+    }
+}
+
+/// Whether edge pq, whose ends lie on sides `sp`, `sq` of triangle `u`'s plane, properly
+/// crosses `u` (`seg_crosses` with the two plane sides given).
+fn edge_crosses(p: P, q: P, sp: f64, sq: f64, u: &[P; 3]) -> bool {
+    if !(sp > 0.0 && sq < 0.0 || sp < 0.0 && sq > 0.0) {
         return false;
     }
-    let pa = |t: [u32; 3], k: usize| verts[t[k % 3] as usize];
-    // Same tests as `seg_crosses` on every edge of `t` (edges at a shared vertex skipped),
-    // with the orientation of each vertex of `t` against `u`'s plane computed once.
-    let test = |t: [u32; 3], u: [u32; 3], plane: &Plane| {
-        let (u0, u1, u2) = (pa(u, 0), pa(u, 1), pa(u, 2));
-        let mut s = [0.0f64; 3];
-        for k in 0..3 {
-            if !(shared == 1 && u.contains(&t[k])) {
-                s[k] = plane.side([u0, u1, u2], pa(t, k));
-            }
-        }
-        (0..3).any(|k| {
-            let (e0, e1) = (t[k], t[(k + 1) % 3]);
-            if shared == 1 && (u.contains(&e0) || u.contains(&e1)) {
-                return false;
-            }
-            let (s1, s2) = (s[k], s[(k + 1) % 3]);
-            if !(s1 > 0.0 && s2 < 0.0 || s1 < 0.0 && s2 > 0.0) {
-                return false;
-            }
-            let (p, q) = (pa(t, k), pa(t, k + 1));
-            let t1 = o3(p, q, u0, u1);
-            let t2 = o3(p, q, u1, u2);
-            let t3 = o3(p, q, u2, u0);
-            t1 > 0.0 && t2 > 0.0 && t3 > 0.0 || t1 < 0.0 && t2 < 0.0 && t3 < 0.0
-        })
-    };
-    test(ta, tb, &planes[b]) || test(tb, ta, &planes[a])
+    let t1 = o3(p, q, u[0], u[1]);
+    let t2 = o3(p, q, u[1], u[2]);
+    let t3 = o3(p, q, u[2], u[0]);
+    t1 > 0.0 && t2 > 0.0 && t3 > 0.0 || t1 < 0.0 && t2 < 0.0 && t3 < 0.0
 }
 
 #[cfg(test)]
