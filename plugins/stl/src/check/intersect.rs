@@ -176,18 +176,18 @@ pub fn crossings(verts: &[P], tris: &[[u32; 3]], sets: Option<&[u8]>) -> [usize;
     }
     groups
         .par_iter()
-        .map_init(Vec::new, |cell_boxes: &mut Vec<(P, P, u8, u32)>, &(i, j)| {
+        .map_init(Vec::new, |cell_boxes: &mut Vec<(P, P, [i64; 3], u8, u32)>, &(i, j)| {
             let key = entries[i].0 as i64;
             // The cell's boxes side by side: its ~k²/2 candidate pairs then read no global
             // array; only the pairs whose boxes overlap load their triangles.
             cell_boxes.clear();
             cell_boxes.extend(entries[i..j].iter().map(|&(_, t)| {
                 let b = &tb[t as usize];
-                (b.0, b.1, set(t as usize), t)
+                (b.0, b.1, c0[t as usize], set(t as usize), t)
             }));
             let mut count = [0usize; 2];
-            for (a, &(alo, ahi, aset, ta)) in cell_boxes.iter().enumerate() {
-                for &(blo, bhi, bset, tb2) in &cell_boxes[a + 1..] {
+            for (a, &(alo, ahi, ca, aset, ta)) in cell_boxes.iter().enumerate() {
+                for &(blo, bhi, cb, bset, tb2) in &cell_boxes[a + 1..] {
                     let both = aset & bset;
                     if both == 0 {
                         continue;
@@ -197,7 +197,6 @@ pub fn crossings(verts: &[P], tris: &[[u32; 3]], sets: Option<&[u8]>) -> [usize;
                     }
                     // Test the pair only in the first cell both boxes share.
                     let first = {
-                        let (ca, cb) = (&c0[ta as usize], &c0[tb2 as usize]);
                         let x = ca[0].max(cb[0]);
                         let y = ca[1].max(cb[1]);
                         let z = ca[2].max(cb[2]);

@@ -56,9 +56,9 @@ fn find(p: &mut [u32], mut x: u32) -> u32 {
     x
 }
 
-/// `items` sorted: bucketed by `key` (< `nkeys`), then each bucket sorted. Equal to a global
-/// `sort_unstable` when the order is by `key` first. Returns the items and the bucket starts.
-fn bucket_sort<T: Ord + Copy + Default>(
+/// `items` bucketed by `key` (< `nkeys`), in input order within a bucket (a counting sort).
+/// Returns the items and the bucket starts.
+fn bucket<T: Copy + Default>(
     items: impl Iterator<Item = T> + Clone,
     key: impl Fn(&T) -> u32,
     nkeys: usize,
@@ -79,6 +79,17 @@ fn bucket_sort<T: Ord + Copy + Default>(
         out[fill[k] as usize] = x;
         fill[k] += 1;
     }
+    (out, start)
+}
+
+/// `items` sorted: bucketed by `key` (< `nkeys`), then each bucket sorted. Equal to a global
+/// `sort_unstable` when the order is by `key` first. Returns the items and the bucket starts.
+fn bucket_sort<T: Ord + Copy + Default>(
+    items: impl Iterator<Item = T> + Clone,
+    key: impl Fn(&T) -> u32,
+    nkeys: usize,
+) -> (Vec<T>, Vec<u32>) {
+    let (mut out, start) = bucket(items, key, nkeys);
     for k in 0..nkeys {
         let g = &mut out[start[k] as usize..start[k + 1] as usize];
         if g.len() > 1 {
@@ -90,7 +101,7 @@ fn bucket_sort<T: Ord + Copy + Default>(
 
 /// Topology and geometry figures of `m` (with the self-intersection count when asked).
 ///
-/// One sort of the corners by vertex decides a closed oriented manifold ([`fans`]); only a
+/// One counting sort of the corners by vertex decides a closed oriented manifold ([`fans`]); only a
 /// mesh that is not one gets its defects counted by the three sorts of [`defects`].
 pub fn figures(m: &StlMesh, self_intersection: bool) -> Figures {
     let mut f = Figures {
@@ -139,7 +150,7 @@ fn geometry(m: &StlMesh, f: &mut Figures) {
 /// The fast path of the topology figures, for a closed oriented manifold; `false` (and `f`'s
 /// topology untouched) when `m` is not one.
 ///
-/// The corners `(v, p, q, t)` of the triangles, sorted by vertex: at each vertex, the
+/// The corners `(v, p, q, t)` of the triangles, grouped by vertex: at each vertex, the
 /// seconds `p` are the heads of its outgoing half-edges and the thirds `q` the tails of its
 /// incoming ones. When at every vertex the seconds are distinct and the link p → q is a
 /// single cycle through all of them (the fan is one disk), the thirds are a permutation of
@@ -156,20 +167,21 @@ fn fans(m: &StlMesh, f: &mut Figures) -> bool {
         .iter()
         .enumerate()
         .flat_map(|(ti, t)| (0..3).map(move |k| (t[k], t[(k + 1) % 3], t[(k + 2) % 3], ti as u32)));
-    let (corners, start) = bucket_sort(corners, |c| c.0, nv);
+    let (corners, start) = bucket(corners, |c| c.0, nv);
     let mut parent: Vec<u32> = (0..m.tris.len() as u32).collect();
     for v in 0..nv {
         let g = &corners[start[v] as usize..start[v + 1] as usize];
         if g.is_empty() {
             continue;
         }
-        if g.windows(2).any(|w| w[0].1 == w[1].1) {
-            return false;
-        }
-        // Walk the fan from g[0]: g.len() steps must return to it and not before.
+        // Walk the fan from g[0], each step to the first corner whose second is this one's
+        // third: g.len() steps must return to g[0] and not before. The corners visited are
+        // then distinct (a repeat before the return would cycle without g[0]), so all of them
+        // are visited; a repeated second could not be (its later corner is never the first
+        // match): the seconds are distinct and the link is one cycle.
         let mut at = 0;
         for step in 1..=g.len() {
-            let Ok(next) = g.binary_search_by(|c| c.1.cmp(&g[at].2)) else {
+            let Some(next) = g.iter().position(|c| c.1 == g[at].2) else {
                 return false;
             };
             if (next == 0) != (step == g.len()) {
