@@ -176,43 +176,46 @@ pub fn crossings(verts: &[P], tris: &[[u32; 3]], sets: Option<&[u8]>) -> [usize;
     }
     groups
         .par_iter()
-        .map_init(Vec::new, |cell_boxes: &mut Vec<(P, P, [i64; 3], u8, u32)>, &(i, j)| {
-            let key = entries[i].0 as i64;
-            // The cell's boxes side by side: its ~k²/2 candidate pairs then read no global
-            // array; only the pairs whose boxes overlap load their triangles.
-            cell_boxes.clear();
-            cell_boxes.extend(entries[i..j].iter().map(|&(_, t)| {
-                let b = &tb[t as usize];
-                (b.0, b.1, c0[t as usize], set(t as usize), t)
-            }));
-            let mut count = [0usize; 2];
-            for (a, &(alo, ahi, ca, aset, ta)) in cell_boxes.iter().enumerate() {
-                for &(blo, bhi, cb, bset, tb2) in &cell_boxes[a + 1..] {
-                    let both = aset & bset;
-                    if both == 0 {
-                        continue;
-                    }
-                    if (0..3).any(|k| ahi[k] < blo[k] || bhi[k] < alo[k]) {
-                        continue;
-                    }
-                    // Test the pair only in the first cell both boxes share.
-                    let first = {
-                        let x = ca[0].max(cb[0]);
-                        let y = ca[1].max(cb[1]);
-                        let z = ca[2].max(cb[2]);
-                        (x * dims[1] + y) * dims[2] + z
-                    };
-                    if first != key {
-                        continue;
-                    }
-                    if tri_pair_crosses(verts, tris, &planes, ta as usize, tb2 as usize) {
-                        count[0] += usize::from(both & 1);
-                        count[1] += usize::from(both >> 1 & 1);
+        .map_init(
+            Vec::new,
+            |cell_boxes: &mut Vec<(P, P, [i64; 3], u8, u32)>, &(i, j)| {
+                let key = entries[i].0 as i64;
+                // The cell's boxes side by side: its ~k²/2 candidate pairs then read no global
+                // array; only the pairs whose boxes overlap load their triangles.
+                cell_boxes.clear();
+                cell_boxes.extend(entries[i..j].iter().map(|&(_, t)| {
+                    let b = &tb[t as usize];
+                    (b.0, b.1, c0[t as usize], set(t as usize), t)
+                }));
+                let mut count = [0usize; 2];
+                for (a, &(alo, ahi, ca, aset, ta)) in cell_boxes.iter().enumerate() {
+                    for &(blo, bhi, cb, bset, tb2) in &cell_boxes[a + 1..] {
+                        let both = aset & bset;
+                        if both == 0 {
+                            continue;
+                        }
+                        if (0..3).any(|k| ahi[k] < blo[k] || bhi[k] < alo[k]) {
+                            continue;
+                        }
+                        // Test the pair only in the first cell both boxes share.
+                        let first = {
+                            let x = ca[0].max(cb[0]);
+                            let y = ca[1].max(cb[1]);
+                            let z = ca[2].max(cb[2]);
+                            (x * dims[1] + y) * dims[2] + z
+                        };
+                        if first != key {
+                            continue;
+                        }
+                        if tri_pair_crosses(verts, tris, &planes, ta as usize, tb2 as usize) {
+                            count[0] += usize::from(both & 1);
+                            count[1] += usize::from(both >> 1 & 1);
+                        }
                     }
                 }
-            }
-            count
-        })
+                count
+            },
+        )
         .reduce(|| [0, 0], |x, y| [x[0] + y[0], x[1] + y[1]])
 }
 

@@ -8,7 +8,7 @@
 //! of each small bucket: the sorted vectors are exactly those of a global sort.
 
 use super::{bbox, outcome, StlMesh};
-use crate::geom::{cross, dot, min_angle, norm, sub};
+use crate::geom::{cross, dot, min_angle, norm, sub, P};
 use foamexport_api::CheckOutcome;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -136,9 +136,11 @@ fn geometry(m: &StlMesh, f: &mut Figures) {
         let (ra, rb, rc) = (sub(a, o), sub(b, o), sub(c, o));
         vol += dot(ra, cross(rb, rc)) / 6.0;
         let n = cross(sub(b, a), sub(c, a));
-        let l = norm(sub(a, b)).max(norm(sub(b, c))).max(norm(sub(c, a)));
-        f.area += norm(n) / 2.0;
-        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || norm(n) <= 1e-14 * l * l {
+        let l2 = |p: P, q: P| dot(sub(p, q), sub(p, q));
+        let longest2 = l2(a, b).max(l2(b, c)).max(l2(c, a));
+        let nn = norm(n);
+        f.area += nn / 2.0;
+        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || nn <= 1e-14 * longest2 {
             f.degenerate += 1;
         } else {
             f.min_angle_deg = f.min_angle_deg.min(min_angle(&[a, b, c]).to_degrees());
@@ -156,8 +158,7 @@ fn geometry(m: &StlMesh, f: &mut Figures) {
 /// single cycle through all of them (the fan is one disk), the thirds are a permutation of
 /// the seconds, so each half-edge v → p occurs once and its twin p → v once: every edge is
 /// in exactly two triangles with opposite directions, the manifold condition that
-/// [`defects`] counts the violations of. Consecutive corners of a fan share an edge, so the
-/// walk also joins the shells. A duplicate triangle of such a mesh can only be the other
+/// [`defects`] counts the violations of. A duplicate triangle of such a mesh can only be the other
 /// half of a two-triangle shell (all three of its edges are used twice already), so the
 /// duplicates are those shells.
 fn fans(m: &StlMesh, f: &mut Figures) -> bool {
@@ -165,10 +166,12 @@ fn fans(m: &StlMesh, f: &mut Figures) -> bool {
     let corners = m
         .tris
         .iter()
-        .enumerate()
-        .flat_map(|(ti, t)| (0..3).map(move |k| (t[k], t[(k + 1) % 3], t[(k + 2) % 3], ti as u32)));
+        .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3], t[(k + 2) % 3])));
     let (corners, start) = bucket(corners, |c| c.0, nv);
-    let mut parent: Vec<u32> = (0..m.tris.len() as u32).collect();
+    // Shells by vertex: each edge v → p (v < p) joins its ends, and a triangle's shell is its
+    // first vertex's. Vertices number half the triangles, and an edge's ends lie close in
+    // the numbering: a smaller, more local union–find than one over triangles.
+    let mut parent: Vec<u32> = (0..nv as u32).collect();
     for v in 0..nv {
         let g = &corners[start[v] as usize..start[v + 1] as usize];
         if g.is_empty() {
@@ -187,22 +190,24 @@ fn fans(m: &StlMesh, f: &mut Figures) -> bool {
             if (next == 0) != (step == g.len()) {
                 return false;
             }
-            let (x, y) = (find(&mut parent, g[at].3), find(&mut parent, g[next].3));
-            if x != y {
-                parent[x as usize] = y;
-            }
             at = next;
         }
+        for c in g.iter().filter(|c| c.1 as usize > v) {
+            let (x, y) = (find(&mut parent, v as u32), find(&mut parent, c.1));
+            if x != y {
+                parent[x.max(y) as usize] = x.min(y);
+            }
+        }
     }
-    let mut comp_v = vec![0usize; m.tris.len()];
-    let mut comp_f = vec![0usize; m.tris.len()];
-    for t in 0..m.tris.len() as u32 {
-        let r = find(&mut parent, t);
+    let mut comp_v = vec![0usize; nv];
+    let mut comp_f = vec![0usize; nv];
+    for t in &m.tris {
+        let r = find(&mut parent, t[0]);
         comp_f[r as usize] += 1;
     }
     for v in 0..nv {
         if start[v] < start[v + 1] {
-            let r = find(&mut parent, corners[start[v] as usize].3);
+            let r = find(&mut parent, v as u32);
             comp_v[r as usize] += 1;
         }
     }
