@@ -40,9 +40,10 @@ pub fn push_e(buf: &mut Vec<u8>, x: f64, rb: &mut ryu::Buffer) {
 
 /// Append a unit-vector component `x` (a facet normal's) as `d.dddddde-k`: seven
 /// significant digits, 0 ≤ k ≤ 7 (`1.000000e0`, `-5.773503e-1`), and `0e0` below 1e-7 in
-/// magnitude (or NaN; larger than 1 is written as 1). STL normals are redundant (readers recompute them or check
-/// them to ~1e-3), and seven digits are finer than binary STL's f32; integer formatting
-/// instead of shortest round-trip digits made the normals ~4× cheaper to write. The
+/// magnitude or NaN (above 1 it is written as 1). STL normals are redundant (readers
+/// recompute them or check them to ~1e-3), and seven digits are finer than binary STL's
+/// f32; integer formatting instead of shortest round-trip digits made the normals ~4×
+/// cheaper to write. The
 /// reversed triangle's normal (the solid's interface) reads as this text with the sign
 /// flipped: the cross product of the swapped edges is the exact negation.
 pub fn push_unit(buf: &mut Vec<u8>, x: f64) {
