@@ -1,14 +1,28 @@
-//! Timing and accuracy of the STL export for a scene in our text format:
-//! `cargo run --release -p foamexport-stl --example stl_bench -- SCENE.txt [TOL_FACTOR ...]`
-//! (tolerances as multiples of the mean radius; default 1e-3). Prints one table row per
-//! tolerance: triangles, mesh / write / check times, volume error vs the exact measure.
+//! Timing and accuracy of the STL export for a scene in our text format, both engines in one
+//! run: `cargo run --release -p foamexport-stl --example stl_bench -- SCENE.txt [TOL_FACTOR
+//! ...] [--segments S,S,...]` (tolerances as multiples of the mean radius; default 1e-3).
+//! Prints one table row per tolerance of the default engine (triangles, mesh / write /
+//! check times, volume error vs the exact measure), then, with `--segments`, one row per
+//! segment count of the manifold engine (and of C++ Manifold in a build with the feature
+//! `manifold-ffi`): triangles, whole-export time with its checks, volume error.
 
 use foamexport_api::{ExportOptions, Exporter, OutputSet, ReadOptions};
 use std::time::Instant;
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let path = std::path::PathBuf::from(args.first().expect("usage: stl_bench SCENE.txt [tol/r ...]"));
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let segments: Vec<String> = match args.iter().position(|a| a == "--segments") {
+        Some(i) => {
+            let list = args.get(i + 1).expect("--segments S,S,...").clone();
+            args.drain(i..i + 2);
+            list.split(',').map(str::to_string).collect()
+        }
+        None => Vec::new(),
+    };
+    let path = std::path::PathBuf::from(
+        args.first()
+            .expect("usage: stl_bench SCENE.txt [tol/r ...] [--segments S,S,...]"),
+    );
     let bytes = std::fs::read(&path).expect("read scene");
     let scene =
         foamexport_text::text_format::parse_text(&path, &bytes, &ReadOptions::default()).expect("parse");
@@ -69,5 +83,46 @@ fn main() {
             err / exact.union_volume,
             err / (tol * exact.interface_area)
         );
+    }
+    if segments.is_empty() {
+        return;
+    }
+    let mut engines = vec!["manifold"];
+    if cfg!(feature = "manifold-ffi") {
+        engines.push("manifold-cpp");
+    }
+    println!();
+    println!("| engine | segments | fluid tris | solid tris | export + checks s | fluid vol rel err | bound (rel) |");
+    println!("|---|---|---|---|---|---|---|");
+    for engine in engines {
+        for seg in &segments {
+            let mut opts = ExportOptions::default();
+            opts.extra.insert("stl-engine".into(), engine.into());
+            opts.extra.insert("stl-segments".into(), seg.clone());
+            let t = Instant::now();
+            let mut out = OutputSet::new();
+            let o = foamexport_stl::StlExporter
+                .export(&scene, &opts, &dir.path().join("m"), &mut out)
+                .expect("export");
+            let secs = t.elapsed().as_secs_f64();
+            let is_fluid =
+                |c: &&foamexport_api::CheckOutcome| c.file.to_string_lossy().ends_with("_fluid.stl");
+            let tris = |fluid: bool| {
+                o.iter()
+                    .find(|c| c.name == "stl-manifold" && is_fluid(c) == fluid)
+                    .map_or(0.0, |c| c.figures["triangles"])
+            };
+            let v = o
+                .iter()
+                .find(|c| c.name == "stl-volume" && c.figures.contains_key("error_m3") && is_fluid(c))
+                .expect("fluid volume check");
+            println!(
+                "| {engine} | {seg} | {} | {} | {secs:.2} | {:+.2e} | {:.2e} |",
+                tris(true),
+                tris(false),
+                v.figures["error_m3"] / exact.union_volume,
+                v.figures["bound_m3"] / exact.union_volume
+            );
+        }
     }
 }
