@@ -360,20 +360,22 @@ impl<'a> ChordGrid<'a> {
         self.entries[start..]
             .iter()
             .take_while(|e| e.0 == key)
-            .any(|&(_, k)| {
-                let (b0, b1) = self.chords[k as usize];
-                let e = sub(b1, b0);
-                let w = sub(p, b0);
-                let ee = dot(e, e);
-                let t = if ee > 0.0 {
-                    (dot(w, e) / ee).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                let d = sub(w, scale(e, t));
-                dot(d, d) < d2
-            })
+            .any(|&(_, k)| segment_distance2(p, self.chords[k as usize]) < d2)
     }
+}
+
+/// Squared distance from `p` to the segment `(b0, b1)`.
+fn segment_distance2(p: P, (b0, b1): (P, P)) -> f64 {
+    let e = sub(b1, b0);
+    let w = sub(p, b0);
+    let ee = dot(e, e);
+    let t = if ee > 0.0 {
+        (dot(w, e) / ee).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let d = sub(w, scale(e, t));
+    dot(d, d)
 }
 
 /// Even–odd point-in-patch test in the chart: the loops' chart edges bucketed by their y
@@ -525,20 +527,7 @@ mod tests {
             })
             .collect();
         let grid = ChordGrid::new(&chords, h);
-        let near = |p: P, d2: f64| {
-            chords.iter().any(|&(b0, b1)| {
-                let e = sub(b1, b0);
-                let w = sub(p, b0);
-                let ee = dot(e, e);
-                let t = if ee > 0.0 {
-                    (dot(w, e) / ee).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                let d = sub(w, scale(e, t));
-                dot(d, d) < d2
-            })
-        };
+        let near = |p: P, d2: f64| chords.iter().any(|&c| segment_distance2(p, c) < d2);
         let mut hits = [0usize; 2];
         for k in 0..20_000 {
             let p = if k % 10 == 0 {

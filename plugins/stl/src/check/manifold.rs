@@ -104,12 +104,7 @@ fn bucket_sort<T: Ord + Copy + Default>(
 /// One counting sort of the corners by vertex decides a closed oriented manifold ([`fans`]); only a
 /// mesh that is not one gets its defects counted by the three sorts of [`defects`].
 pub fn figures(m: &StlMesh, self_intersection: bool) -> Figures {
-    let mut f = Figures {
-        triangles: m.tris.len(),
-        vertices: m.verts.len(),
-        min_angle_deg: 180.0,
-        ..Default::default()
-    };
+    let mut f = counts(m);
     geometry(m, &mut f);
     if !fans(m, &mut f) {
         defects(m, &mut f);
@@ -118,6 +113,16 @@ pub fn figures(m: &StlMesh, self_intersection: bool) -> Figures {
         f.self_intersections = super::intersect::self_intersections(m);
     }
     f
+}
+
+/// The figures before any pass: the counts of `m`, the minimum angle at its upper bound.
+fn counts(m: &StlMesh) -> Figures {
+    Figures {
+        triangles: m.tris.len(),
+        vertices: m.verts.len(),
+        min_angle_deg: 180.0,
+        ..Default::default()
+    }
 }
 
 /// Volume, area, degenerate triangles and the minimum angle.
@@ -387,12 +392,7 @@ mod tests {
 
     /// Figures by the three-sort reference alone.
     fn reference(m: &StlMesh) -> Figures {
-        let mut f = Figures {
-            triangles: m.tris.len(),
-            vertices: m.verts.len(),
-            min_angle_deg: 180.0,
-            ..Default::default()
-        };
+        let mut f = counts(m);
         geometry(m, &mut f);
         defects(m, &mut f);
         f
