@@ -57,8 +57,8 @@ pub fn push_unit(buf: &mut Vec<u8>, x: f64) {
     }
     let ax = ax.min(1.0);
     // 10^-k ≤ ax < 10^(1-k) (k = 0: ax = 1); powers of ten up to 1e13 are exact.
-    const TEN: [f64; 15] = [
-        1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14,
+    const TEN: [f64; 14] = [
+        1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13,
     ];
     let mut k = 0;
     while k < 7 && ax * TEN[k] < 1.0 {

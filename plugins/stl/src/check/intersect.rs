@@ -3,7 +3,7 @@
 //! tested, pairs that share one vertex only with the edges away from it).
 //!
 //! The side of a vertex against another triangle's plane — most of the predicates — comes
-//! from that triangle's [`Plane`], computed once: a floating-point normal with a rigorous
+//! from that triangle's `Plane`, computed once: a floating-point normal with a rigorous
 //! error bound, falling back to `orient3d` only inside the bound; and exactly, from one
 //! coordinate difference, for the triangles in an axis plane (the box sides, where
 //! `orient3d` is 0 and always takes its slow exact path). Same signs as `orient3d`.

@@ -4,8 +4,9 @@
 //! [`super::intersect`]), volume > 0. Figures: triangles, vertices, shells, Euler
 //! characteristic, genus, minimum angle, volume, area.
 //!
-//! Vertex ids are dense, so the sorts by vertex are bucket sorts (linear) followed by a sort
-//! of each small bucket: the sorted vectors are exactly those of a global sort.
+//! Vertex ids are dense, so grouping by vertex is a counting sort (linear): the fast path
+//! (`fans`) walks each vertex's group as it is; the defect count (`defects`) also sorts
+//! each small group, which gives exactly the vectors of a global sort.
 
 use super::{bbox, outcome, StlMesh};
 use crate::geom::{cross, dot, min_angle, norm, sub, P};
@@ -101,8 +102,8 @@ fn bucket_sort<T: Ord + Copy + Default>(
 
 /// Topology and geometry figures of `m` (with the self-intersection count when asked).
 ///
-/// One counting sort of the corners by vertex decides a closed oriented manifold ([`fans`]); only a
-/// mesh that is not one gets its defects counted by the three sorts of [`defects`].
+/// One counting sort of the corners by vertex decides a closed oriented manifold (`fans`); only a
+/// mesh that is not one gets its defects counted by the three sorts of `defects`.
 pub fn figures(m: &StlMesh, self_intersection: bool) -> Figures {
     let mut f = counts(m);
     geometry(m, &mut f);

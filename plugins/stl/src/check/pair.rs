@@ -9,6 +9,13 @@ use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::path::Path;
 
+/// Whether triangle `t` of `m` is an interface triangle: not lying in one plane of the box
+/// `lo`–`hi`.
+fn is_interface(m: &StlMesh, t: [u32; 3], lo: P, hi: P) -> bool {
+    let p = t.map(|i| m.verts[i as usize]);
+    !(0..3).any(|k| p.iter().all(|q| q[k] == lo[k]) || p.iter().all(|q| q[k] == hi[k]))
+}
+
 /// The interface triangles of `m` (those not lying in one box plane), each as its three
 /// vertex keys rotated to start at the smallest (`reverse`: orientation flipped first),
 /// sorted: two files have the same interface with opposite orientation exactly when the
@@ -23,14 +30,7 @@ fn interface_set<K: Ord + Copy + Send>(
     let mut v: Vec<[K; 3]> = m
         .tris
         .iter()
-        .filter(|t| {
-            let p = [
-                m.verts[t[0] as usize],
-                m.verts[t[1] as usize],
-                m.verts[t[2] as usize],
-            ];
-            !(0..3).any(|k| p.iter().all(|q| q[k] == lo[k]) || p.iter().all(|q| q[k] == hi[k]))
-        })
+        .filter(|t| is_interface(m, **t, lo, hi))
         .map(|t| {
             let mut k: [K; 3] = t.map(&key);
             if reverse {
@@ -84,7 +84,7 @@ pub fn pair_outcomes(
 }
 
 /// [`pair_outcomes`], with the vertices' node classes when the meshes were built in memory
-/// (see [`same_interface`]).
+/// (see `same_interface`).
 pub fn pair_outcomes_with_classes(
     fluid: (&Path, &StlMesh, &Figures),
     solid: (&Path, &StlMesh, &Figures),
@@ -150,10 +150,7 @@ mod tests {
         all.extend_from_slice(&s0.verts);
         let (lo, hi) = bbox(&all);
         let iface = (0..s0.tris.len())
-            .find(|&t| {
-                let p = s0.tris[t].map(|i| s0.verts[i as usize]);
-                !(0..3).any(|k| p.iter().all(|q| q[k] == lo[k]) || p.iter().all(|q| q[k] == hi[k]))
-            })
+            .find(|&t| is_interface(&s0, s0.tris[t], lo, hi))
             .unwrap();
         let mut flipped = s0.clone();
         flipped.tris[iface].swap(1, 2);
