@@ -147,6 +147,8 @@ fn rounds(sys: &mut System, o: &MinOptions, stats: &mut LocalStats) -> MinResult
         used += (moving * r.iterations).div_ceil(n.max(1)).max(1);
         sys.evaluations += sub.evaluations;
         sys.rebuilds += sub.rebuilds;
+        sys.refreshes += sub.refreshes;
+        sys.refreshed_bubbles += sub.refreshed_bubbles;
         for (k, &i) in members.iter().enumerate() {
             sys.pos[i] = sub.pos[k];
         }
@@ -168,8 +170,9 @@ fn rounds(sys: &mut System, o: &MinOptions, stats: &mut LocalStats) -> MinResult
 fn neighbours(sys: &System) -> (Vec<usize>, Vec<u32>) {
     let n = sys.pos.len();
     let mut start = vec![0usize; n + 1];
+    // Pairs dropped by a list repair have rsum = 0 (`System::refresh`).
     for p in &sys.pairs {
-        if p.i != p.j {
+        if p.i != p.j && p.rsum > 0.0 {
             start[p.i as usize + 1] += 1;
             start[p.j as usize + 1] += 1;
         }
@@ -180,7 +183,7 @@ fn neighbours(sys: &System) -> (Vec<usize>, Vec<u32>) {
     let mut fill = start.clone();
     let mut list = vec![0u32; start[n]];
     for p in &sys.pairs {
-        if p.i != p.j {
+        if p.i != p.j && p.rsum > 0.0 {
             list[fill[p.i as usize]] = p.j;
             fill[p.i as usize] += 1;
             list[fill[p.j as usize]] = p.i;

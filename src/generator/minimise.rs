@@ -179,6 +179,103 @@ fn axpy_then_dot(q: &mut [f64], a: f64, x: &[f64], next: Option<&[f64]>) -> f64 
     parts.iter().sum()
 }
 
+/// q = −g, then (in the same pass) dot(s, q) if `s` is given, else 0; summed in the order
+/// of [`dot`], so the same bits as the two separate passes.
+fn neg_then_dot(q: &mut [f64], g: &[f64], s: Option<&[f64]>) -> f64 {
+    let seq = |q: &mut [f64], g: &[f64], s: Option<&[f64]>| match s {
+        Some(s) => q.iter_mut().zip(g).zip(s).fold(-0.0, |acc, ((qk, gk), sk)| {
+            *qk = -gk;
+            acc + sk * *qk
+        }),
+        None => {
+            for (qk, gk) in q.iter_mut().zip(g) {
+                *qk = -gk;
+            }
+            0.0
+        }
+    };
+    if q.len() < PAR_MIN_LEN {
+        return seq(q, g, s);
+    }
+    let parts: Vec<f64> = match s {
+        Some(s) => q
+            .par_chunks_mut(VEC_CHUNK)
+            .zip(g.par_chunks(VEC_CHUNK))
+            .zip(s.par_chunks(VEC_CHUNK))
+            .map(|((qc, gc), sc)| seq(qc, gc, Some(sc)))
+            .collect(),
+        None => q
+            .par_chunks_mut(VEC_CHUNK)
+            .zip(g.par_chunks(VEC_CHUNK))
+            .map(|(qc, gc)| seq(qc, gc, None))
+            .collect(),
+    };
+    parts.iter().sum()
+}
+
+/// q ← c·q, then (in the same pass) dot(y, q) if `y` is given, else 0; the same bits as
+/// the two separate passes.
+fn scale_then_dot(q: &mut [f64], c: f64, y: Option<&[f64]>) -> f64 {
+    let seq = |q: &mut [f64], y: Option<&[f64]>| match y {
+        Some(y) => q.iter_mut().zip(y).fold(-0.0, |acc, (qk, yk)| {
+            *qk *= c;
+            acc + yk * *qk
+        }),
+        None => {
+            for qk in q.iter_mut() {
+                *qk *= c;
+            }
+            0.0
+        }
+    };
+    if q.len() < PAR_MIN_LEN {
+        return seq(q, y);
+    }
+    let parts: Vec<f64> = match y {
+        Some(y) => q
+            .par_chunks_mut(VEC_CHUNK)
+            .zip(y.par_chunks(VEC_CHUNK))
+            .map(|(qc, yc)| seq(qc, Some(yc)))
+            .collect(),
+        None => q.par_chunks_mut(VEC_CHUNK).map(|qc| seq(qc, None)).collect(),
+    };
+    parts.iter().sum()
+}
+
+/// s = x − x0 and y = g − g0, with s·y, s·s and y·y from the same pass (each summed in the
+/// order of [`dot`]: the same bits as separate passes).
+fn curvature_pair(s: &mut [f64], y: &mut [f64], x: &[f64], x0: &[f64], g: &[f64], g0: &[f64]) -> [f64; 3] {
+    let seq = |s: &mut [f64], y: &mut [f64], x: &[f64], x0: &[f64], g: &[f64], g0: &[f64]| {
+        let mut acc = [-0.0f64; 3];
+        for k in 0..s.len() {
+            let sk = x[k] - x0[k];
+            let yk = g[k] - g0[k];
+            s[k] = sk;
+            y[k] = yk;
+            acc[0] += sk * yk;
+            acc[1] += sk * sk;
+            acc[2] += yk * yk;
+        }
+        acc
+    };
+    if s.len() < PAR_MIN_LEN {
+        return seq(s, y, x, x0, g, g0);
+    }
+    let parts: Vec<[f64; 3]> = s
+        .par_chunks_mut(VEC_CHUNK)
+        .zip(y.par_chunks_mut(VEC_CHUNK))
+        .zip(x.par_chunks(VEC_CHUNK))
+        .zip(x0.par_chunks(VEC_CHUNK))
+        .zip(g.par_chunks(VEC_CHUNK).zip(g0.par_chunks(VEC_CHUNK)))
+        .map(|((((sc, yc), xc), x0c), (gc, g0c))| seq(sc, yc, xc, x0c, gc, g0c))
+        .collect();
+    let mut tot = [0.0f64; 3];
+    for (c, t) in tot.iter_mut().enumerate() {
+        *t = parts.iter().map(|p| p[c]).sum();
+    }
+    tot
+}
+
 fn max_disp(d: &[[f64; 3]]) -> f64 {
     d.iter()
         .map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
@@ -254,6 +351,8 @@ pub fn lbfgs(sys: &mut System, o: &MinOptions) -> MinResult {
     let mut y_hist: Vec<Vec<f64>> = Vec::with_capacity(m);
     let mut rho: Vec<f64> = Vec::with_capacity(m);
     let mut alpha_buf = vec![0.0; m];
+    // s·y and y·y of the newest curvature pair (γ of the unpreconditioned recursion).
+    let mut sy_yy = (0.0, 1.0);
     let mut it = 0;
     while it < o.max_iter {
         if converged(&ev, o) {
@@ -265,13 +364,14 @@ pub fn lbfgs(sys: &mut System, o: &MinOptions) -> MinResult {
             };
         }
         it += 1;
-        // Two-loop recursion: d = −H g.
+        // Two-loop recursion: d = −H g. Dot products come out of the passes that precede
+        // them (the same bits as separate passes: see the helpers), and g·d out of the last.
+        let mut gd_fused = None;
         {
             let q = d.as_flattened_mut();
             let gf = g.as_flattened();
-            zip_map(q, gf, gf, |gk, _| -gk);
             let k = s_hist.len();
-            let mut sq = if k > 0 { dot(&s_hist[k - 1], q) } else { 0.0 };
+            let mut sq = neg_then_dot(q, gf, k.checked_sub(1).map(|p| &s_hist[p][..]));
             for h in (0..k).rev() {
                 let a = rho[h] * sq;
                 alpha_buf[h] = a;
@@ -287,26 +387,35 @@ pub fn lbfgs(sys: &mut System, o: &MinOptions) -> MinResult {
                 };
                 apply_blocks(&sys.blocks, q, &mut py);
                 zip_map(q, &py, &py, |pk, _| gamma * pk);
+            }
+            let mut yq = if o.precondition {
+                if k > 0 {
+                    dot(&y_hist[0], q)
+                } else {
+                    0.0
+                }
             } else {
+                // γ = s·y / y·y of the newest pair, both kept from its pass.
                 let gamma = if k > 0 {
-                    let y = &y_hist[k - 1];
-                    dot(&s_hist[k - 1], y) / dot(y, y)
+                    sy_yy.0 / sy_yy.1
                 } else {
                     let gm = ev.max_net_force.max(1e-300);
                     (0.01 / gm).min(1.0)
                 };
-                for qk in q.iter_mut() {
-                    *qk *= gamma;
-                }
-            }
-            let mut yq = if k > 0 { dot(&y_hist[0], q) } else { 0.0 };
+                scale_then_dot(q, gamma, y_hist.first().map(|v| &v[..]))
+            };
             for h in 0..k {
                 let b = rho[h] * yq;
                 let next = y_hist.get(h + 1).map(|v| &v[..]);
-                yq = axpy_then_dot(q, alpha_buf[h] - b, &s_hist[h], next);
+                if next.is_none() {
+                    gd_fused = Some(axpy_then_dot(q, alpha_buf[h] - b, &s_hist[h], Some(gf)));
+                } else {
+                    yq = axpy_then_dot(q, alpha_buf[h] - b, &s_hist[h], next);
+                }
             }
         }
-        let mut gd = dot(g.as_flattened(), d.as_flattened());
+        // dot(g, d) = Σ g_k d_k: the fused pass sums next·q in the same order.
+        let mut gd = gd_fused.unwrap_or_else(|| dot(g.as_flattened(), d.as_flattened()));
         if gd >= 0.0 {
             s_hist.clear();
             y_hist.clear();
@@ -331,13 +440,19 @@ pub fn lbfgs(sys: &mut System, o: &MinOptions) -> MinResult {
                 }
                 s.resize(3 * n, 0.0);
                 y.resize(3 * n, 0.0);
-                zip_map(&mut s, sys.pos.as_flattened(), x0.as_flattened(), |a, b| a - b);
-                zip_map(&mut y, gn.as_flattened(), g.as_flattened(), |a, b| a - b);
-                let sy = dot(&s, &y);
-                if sy > 1e-16 * dot(&s, &s).sqrt() * dot(&y, &y).sqrt() && sy > 0.0 {
+                let [sy, ss, yy] = curvature_pair(
+                    &mut s,
+                    &mut y,
+                    sys.pos.as_flattened(),
+                    x0.as_flattened(),
+                    gn.as_flattened(),
+                    g.as_flattened(),
+                );
+                if sy > 1e-16 * ss.sqrt() * yy.sqrt() && sy > 0.0 {
                     rho.push(1.0 / sy);
                     s_hist.push(s);
                     y_hist.push(y);
+                    sy_yy = (sy, yy);
                 }
                 std::mem::swap(&mut g, &mut gn);
                 ev = e1;

@@ -144,6 +144,10 @@ pub struct GenerationReport {
     pub minimiser_iterations: usize,
     pub force_evaluations: usize,
     pub list_rebuilds: usize,
+    /// Partial repairs of the Verlet list (scenes of ≥ 10 000 bubbles), and the bubbles
+    /// they re-listed in all.
+    pub list_refreshes: usize,
+    pub refreshed_bubbles: usize,
     pub measure_calls: usize,
     /// Relaxations of intermediate states that stopped at their iteration bound or stalled.
     pub unconverged_relaxations: usize,
@@ -342,6 +346,8 @@ pub fn generate_with(
         minimiser_iterations: crep.minimiser_iterations,
         force_evaluations: sys.evaluations,
         list_rebuilds: sys.rebuilds,
+        list_refreshes: sys.refreshes,
+        refreshed_bubbles: sys.refreshed_bubbles,
         measure_calls: crep.measure_calls,
         unconverged_relaxations: crep.unconverged_relaxations,
         final_porosity: crep.final_porosity,

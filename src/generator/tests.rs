@@ -296,6 +296,38 @@ fn deterministic_across_thread_counts() {
     assert_ne!(a.scene.spheres[0].centre, c.scene.spheres[0].centre);
 }
 
+/// A scene file (BENCH_SCENE, a foamexport .txt).
+fn read_scene(path: &str) -> Scene {
+    let reg = crate::registry::Registry::builtin();
+    let path = std::path::PathBuf::from(path);
+    reg.reader_for(&path)
+        .unwrap()
+        .read(&path, &Default::default())
+        .unwrap()
+        .scene
+}
+
+/// The System of a scene in scaled units, its box and centres scaled by `squeeze`, in the
+/// minimiser's memory order (Z-order; a scene is in size order, whose scattered memory
+/// accesses made an evaluation ~4× slower at N = 100 000).
+fn system_of(scene: &Scene, squeeze: f64) -> minimise::System {
+    let r_mean = scene.spheres.iter().map(|s| s.radius).sum::<f64>() / scene.spheres.len() as f64;
+    let edge = scene.periodic_box.edges[0] / r_mean * squeeze;
+    let pos: Vec<[f64; 3]> = scene
+        .spheres
+        .iter()
+        .map(|s| s.centre.map(|c| c / r_mean * squeeze))
+        .collect();
+    let radii: Vec<f64> = scene.spheres.iter().map(|s| s.radius / r_mean).collect();
+    let z = order::z_order(&pos, edge);
+    minimise::System::new(
+        order::permute(&pos, &z),
+        order::permute(&radii, &z),
+        edge,
+        crate::contact::ContactSolver::ClosedForm,
+    )
+}
+
 /// Time of one force evaluation on a relaxed N = 4 000 packing (for profiling:
 /// `cargo test --release --lib eval_timing -- --ignored --nocapture`).
 #[test]
@@ -307,28 +339,11 @@ fn eval_timing() {
         .unwrap_or(4000);
     // A fixed scene (BENCH_SCENE = a foamexport .txt) keeps A/B timings on the same packing.
     let scene = match std::env::var("BENCH_SCENE") {
-        Ok(path) => {
-            let reg = crate::registry::Registry::builtin();
-            let path = std::path::PathBuf::from(path);
-            let reader = reg.reader_for(&path).unwrap();
-            reader.read(&path, &Default::default()).unwrap().scene
-        }
+        Ok(path) => read_scene(&path),
         Err(_) => run(&small(n, 1)).unwrap().scene,
     };
-    let n = scene.spheres.len();
-    let r_mean = scene.spheres.iter().map(|s| s.radius).sum::<f64>() / n as f64;
-    let pos: Vec<[f64; 3]> = scene
-        .spheres
-        .iter()
-        .map(|s| s.centre.map(|c| c / r_mean))
-        .collect();
-    let radii: Vec<f64> = scene.spheres.iter().map(|s| s.radius / r_mean).collect();
-    let mut sys = minimise::System::new(
-        pos,
-        radii,
-        scene.periodic_box.edges[0] / r_mean,
-        crate::contact::ContactSolver::ClosedForm,
-    );
+    let mut sys = system_of(&scene, 1.0);
+    let n = sys.pos.len();
     let mut grad = vec![[0.0; 3]; n];
     println!(
         "pairs {} ({:.1} per bubble)",
@@ -378,5 +393,74 @@ fn unjammed_targets_are_in_equilibrium() {
         };
         let g = run(&p).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
         assert!((g.report.final_porosity - 0.65).abs() <= p.porosity_tol);
+    }
+}
+
+/// Cost of the loose relaxation per force evaluation, A/B within one process: the same
+/// quenched random packing (`packed`, N = `BENCH_N`, default 20 000) relaxed by `BENCH_ITERS`
+/// (default 300) global L-BFGS iterations (memory 3) under each list configuration
+/// `BENCH_LISTS` (comma-separated `skin:partial`, e.g. `0.5:0,0.5:1,0.3:1`), the
+/// configurations alternated `BENCH_REPS` (default 3) times so that the machine's drift
+/// falls on all alike: `cargo test --release --lib loose_cost -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn loose_cost() {
+    let var = |k: &str, d: &str| std::env::var(k).unwrap_or_else(|_| d.into());
+    let n: usize = var("BENCH_N", "20000").parse().unwrap();
+    let iters: usize = var("BENCH_ITERS", "300").parse().unwrap();
+    let reps: usize = var("BENCH_REPS", "3").parse().unwrap();
+    let lists: Vec<(f64, bool)> = var("BENCH_LISTS", "0.5:0,0.5:1")
+        .split(',')
+        .map(|c| {
+            let (s, p) = c.split_once(':').unwrap();
+            (s.parse().unwrap(), p == "1")
+        })
+        .collect();
+    // A relaxed scene (BENCH_SCENE = a foamexport .txt) squeezed by BENCH_SQUEEZE (edge
+    // factor, default 0.998) relaxes like the tail of the loose phase: elastic, with
+    // avalanches; without one, a random packing at sum fraction 0.8 (a hard quench).
+    let start = match std::env::var("BENCH_SCENE") {
+        Ok(path) => system_of(&read_scene(&path), var("BENCH_SQUEEZE", "0.998").parse().unwrap()),
+        Err(_) => packed(n, 1),
+    };
+    let o = minimise::MinOptions {
+        rel_tol: 1e-12,
+        abs_tol: 0.0,
+        max_iter: iters,
+        precondition: false,
+        memory: 3,
+        ..Default::default()
+    };
+    let mut secs = vec![Vec::new(); lists.len()];
+    for _ in 0..reps {
+        for (k, &(skin, partial)) in lists.iter().enumerate() {
+            let mut sys =
+                minimise::System::new(start.pos.clone(), start.radii.clone(), start.edge, start.solver);
+            sys.skin = skin;
+            sys.set_partial_repairs(partial);
+            let t = std::time::Instant::now();
+            let r = minimise::lbfgs(&mut sys, &o);
+            let s = t.elapsed().as_secs_f64();
+            secs[k].push(s / sys.evaluations as f64);
+            println!(
+                "skin {skin} partial {partial}: {:.2} s, {} iterations, {} evaluations ({:.3} ms each), {} rebuilds, {} refreshes ({} bubbles), energy {:.6e}",
+                s,
+                r.iterations,
+                sys.evaluations,
+                s / sys.evaluations as f64 * 1e3,
+                sys.rebuilds,
+                sys.refreshes,
+                sys.refreshed_bubbles,
+                r.last.energy
+            );
+        }
+    }
+    for (k, &(skin, partial)) in lists.iter().enumerate() {
+        let mut v = secs[k].clone();
+        v.sort_by(f64::total_cmp);
+        println!(
+            "skin {skin} partial {partial}: median {:.3} ms per evaluation",
+            v[v.len() / 2] * 1e3
+        );
     }
 }
