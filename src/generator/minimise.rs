@@ -564,15 +564,11 @@ mod tests {
         let b: Vec<f64> = (0..n).map(|i| ((i as f64) * 0.11).cos()).collect();
         let c: Vec<f64> = (0..n).map(|i| 1.0 / (1.0 + i as f64)).collect();
         let run = |threads: usize| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap()
-                .install(|| {
-                    let mut q = a.clone();
-                    let fused = axpy_then_dot(&mut q, 0.25, &b, Some(&c));
-                    (dot(&a, &b), fused, dot(&c, &q), q)
-                })
+            crate::generator::tests::with_threads(threads, || {
+                let mut q = a.clone();
+                let fused = axpy_then_dot(&mut q, 0.25, &b, Some(&c));
+                (dot(&a, &b), fused, dot(&c, &q), q)
+            })
         };
         let (d1, f1, s1, q1) = run(1);
         let (d2, f2, s2, q2) = run(2);

@@ -1051,14 +1051,20 @@ mod tests {
         (p.i, p.j, p.shift)
     }
 
+    /// A random packing of `n` bubbles (`packed`) with list repairs on.
+    fn repairing(n: usize, seed: u64) -> System {
+        let mut sys = crate::generator::tests::packed(n, seed);
+        sys.set_partial_repairs(true);
+        sys
+    }
+
     /// Under random motions — a few fast bubbles, drifts of all, one jump past the grid's
     /// drift — the repaired list holds every overlapping pair exactly once, and the energy
     /// and forces equal those of a freshly built list.
     #[test]
     fn repaired_list_holds_every_overlap_once() {
         let n = 3000;
-        let mut sys = crate::generator::tests::packed(n, 5);
-        sys.set_partial_repairs(true);
+        let mut sys = repairing(n, 5);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
         let mut g = vec![[0.0; 3]; n];
         let mut g_ref = vec![[0.0; 3]; n];
@@ -1079,25 +1085,7 @@ mod tests {
                 }
             }
             let e = sys.evaluate(&mut g);
-            // Every overlapping pair, from scratch.
-            let (wrapped, img) = sys.wrapped_images();
-            let truth: Vec<(u32, u32, [i16; 3])> =
-                crate::contact::cells::periodic_pairs(&wrapped, &sys.radii, [sys.edge; 3], 0.0)
-                    .iter()
-                    .map(|p| key(&pair_of(p, &img, &sys.radii)))
-                    .collect();
-            let mut live: Vec<(u32, u32, [i16; 3])> =
-                sys.pairs.iter().filter(|p| p.rsum > 0.0).map(key).collect();
-            live.sort_unstable();
-            let before = live.len();
-            live.dedup();
-            assert_eq!(before, live.len(), "step {step}: a pair listed twice");
-            for t in &truth {
-                assert!(
-                    live.binary_search(t).is_ok(),
-                    "step {step}: overlap {t:?} missing"
-                );
-            }
+            assert_list_holds_every_overlap(&sys, &format!("step {step}"));
             let mut fresh = System::new(sys.pos.clone(), sys.radii.clone(), sys.edge, sys.solver);
             fresh.set_partial_repairs(false);
             let e_ref = fresh.evaluate(&mut g_ref);
@@ -1141,8 +1129,7 @@ mod tests {
     #[test]
     fn repairs_find_partners_that_crept_past_the_drift() {
         let n = 3000;
-        let mut sys = crate::generator::tests::packed(n, 7);
-        sys.set_partial_repairs(true);
+        let mut sys = repairing(n, 7);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         let mut g = vec![[0.0; 3]; n];
         let th = sys.skin / 3.0;
@@ -1202,28 +1189,24 @@ mod tests {
             assert_list_holds_every_overlap(&sys, &format!("round {round} movers"));
         }
     }
+
     /// A relaxation with list repairs gives the same bits at 1 and 2 threads.
     #[test]
     fn repaired_relaxation_does_not_depend_on_threads() {
         let run = |threads: usize| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap()
-                .install(|| {
-                    let mut sys = crate::generator::tests::packed(3000, 12);
-                    sys.set_partial_repairs(true);
-                    let o = super::super::minimise::MinOptions {
-                        rel_tol: 1e-12,
-                        abs_tol: 0.0,
-                        max_iter: 150,
-                        precondition: false,
-                        memory: 3,
-                        ..Default::default()
-                    };
-                    super::super::minimise::lbfgs(&mut sys, &o);
-                    (sys.pos.clone(), sys.refreshes, sys.refreshed_bubbles)
-                })
+            crate::generator::tests::with_threads(threads, || {
+                let mut sys = repairing(3000, 12);
+                let o = super::super::minimise::MinOptions {
+                    rel_tol: 1e-12,
+                    abs_tol: 0.0,
+                    max_iter: 150,
+                    precondition: false,
+                    memory: 3,
+                    ..Default::default()
+                };
+                super::super::minimise::lbfgs(&mut sys, &o);
+                (sys.pos.clone(), sys.refreshes, sys.refreshed_bubbles)
+            })
         };
         let (a, refreshes, refreshed) = run(1);
         let (b, ..) = run(2);

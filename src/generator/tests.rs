@@ -19,6 +19,15 @@ pub(super) fn packed(n: usize, seed: u64) -> system::System {
     system::System::new(pos, radii, edge, crate::contact::ContactSolver::ClosedForm)
 }
 
+/// `f` run in a rayon pool of `threads` threads (the determinism tests).
+pub(super) fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
 #[test]
 #[ignore]
 fn bench() {
@@ -271,13 +280,7 @@ fn newton_solver_gives_the_same_packing_closely() {
 #[test]
 fn deterministic_across_thread_counts() {
     let p = small(1500, 4);
-    let in_pool = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| run(&p).unwrap())
-    };
+    let in_pool = |threads: usize| with_threads(threads, || run(&p).unwrap());
     let a = in_pool(1);
     let b = in_pool(2);
     assert_eq!(a.scene.spheres.len(), b.scene.spheres.len());
