@@ -57,7 +57,9 @@ struct Candidate {
     j: u32,
 }
 
-fn lex_positive(s: [i32; 3]) -> bool {
+/// Whether an image shift is lexicographically positive (the one of each ± pair of images
+/// of a ball with itself that is listed).
+pub(crate) fn lex_positive(s: [i32; 3]) -> bool {
     s[0] > 0 || (s[0] == 0 && (s[1] > 0 || (s[1] == 0 && s[2] > 0)))
 }
 
@@ -275,7 +277,6 @@ impl Grid {
                 c,
                 radii[i] + self.r_max + extra,
                 &rows,
-                self.m,
                 |la, lb, shift| self.visit(i, pos[i], radii[i], la, lb, shift, false, out),
             );
         };
@@ -313,28 +314,21 @@ impl Grid {
                 (v as usize).min(self.nc[k] - 1)
             };
         }
-        self.runs(
-            p,
-            c,
-            r + self.r_max + reach,
-            &self.rows_near,
-            self.m_near,
-            |la, lb, shift| {
-                let off = [
-                    shift[0] as f64 * self.edges[0] - p[0],
-                    shift[1] as f64 * self.edges[1] - p[1],
-                    shift[2] as f64 * self.edges[2] - p[2],
-                ];
-                for q in &self.cdata[self.start[la] as usize..self.start[lb + 1] as usize] {
-                    let d = [q.p[0] + off[0], q.p[1] + off[1], q.p[2] + off[2]];
-                    let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                    let rc = r + q.r + reach;
-                    if d2 < rc * rc {
-                        f(q.j, shift);
-                    }
+        self.runs(p, c, r + self.r_max + reach, &self.rows_near, |la, lb, shift| {
+            let off = [
+                shift[0] as f64 * self.edges[0] - p[0],
+                shift[1] as f64 * self.edges[1] - p[1],
+                shift[2] as f64 * self.edges[2] - p[2],
+            ];
+            for q in &self.cdata[self.start[la] as usize..self.start[lb + 1] as usize] {
+                let d = [q.p[0] + off[0], q.p[1] + off[1], q.p[2] + off[2]];
+                let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                let rc = r + q.r + reach;
+                if d2 < rc * rc {
+                    f(q.j, shift);
                 }
-            },
-        );
+            }
+        });
     }
 
     #[inline]
@@ -390,7 +384,7 @@ impl Grid {
         }
     }
 
-    /// Calls `f(la, lb, shift)` for every run of cells of the shell `rows` (half-width `m`)
+    /// Calls `f(la, lb, shift)` for every run of cells of the shell `rows`
     /// around the point `pi` in cell `c` that meets the ball of radius `cut` around it (a
     /// per-ball cutoff, e.g. r_i + r_max + extra rather than 2 r_max + extra; rows and z
     /// runs trimmed to that ball). The margin keeps the pruning conservative under
@@ -403,7 +397,6 @@ impl Grid {
         c: [usize; 3],
         cut: f64,
         rows: &[[i64; 4]],
-        m: [i64; 3],
         mut f: impl FnMut(usize, usize, [i32; 3]),
     ) {
         let w = self.w;
@@ -438,7 +431,6 @@ impl Grid {
             let h = (cut2 - rxy).sqrt();
             let z_lo = ifloor((pi[2] - h) * inv_wz);
             let z_hi = ifloor((pi[2] + h) * inv_wz);
-            debug_assert!(row[0].abs() <= m[0] && row[1].abs() <= m[1]);
             let (cx, sx) = self.wrap_tables[0][c[0] * (2 * mt[0] as usize + 1) + (row[0] + mt[0]) as usize];
             let (cy, sy) = self.wrap_tables[1][c[1] * (2 * mt[1] as usize + 1) + (row[1] + mt[1]) as usize];
             let base = self.lin([cx, cy, 0]);

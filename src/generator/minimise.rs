@@ -142,104 +142,57 @@ pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
     parts.iter().sum()
 }
 
-fn axpy_then_dot_seq(q: &mut [f64], a: f64, x: &[f64], next: Option<&[f64]>) -> f64 {
-    match next {
-        Some(n) => q.iter_mut().zip(x).zip(n).fold(-0.0, |acc, ((qk, xk), nk)| {
-            *qk += a * xk;
-            acc + nk * *qk
-        }),
-        None => {
-            for (qk, xk) in q.iter_mut().zip(x) {
-                *qk += a * xk;
+/// q[k] ← f(q[k], x[k]) (x[k] = 0 without `x`), then, in the same pass over memory,
+/// dot(next, q) if `next` is given, else 0. The dot is summed in the order of [`dot`]
+/// (chunk by chunk, from −0), so it is bit-identical to a separate one.
+fn map_then_dot(
+    q: &mut [f64],
+    x: Option<&[f64]>,
+    next: Option<&[f64]>,
+    f: impl Fn(f64, f64) -> f64 + Sync,
+) -> f64 {
+    let seq = |q: &mut [f64], x: Option<&[f64]>, next: Option<&[f64]>| -> f64 {
+        let mut acc = -0.0;
+        for k in 0..q.len() {
+            let v = f(q[k], x.map_or(0.0, |x| x[k]));
+            q[k] = v;
+            if let Some(n) = next {
+                acc += n[k] * v;
             }
+        }
+        if next.is_some() {
+            acc
+        } else {
             0.0
         }
+    };
+    if q.len() < PAR_MIN_LEN {
+        return seq(q, x, next);
     }
+    let parts: Vec<f64> = q
+        .par_chunks_mut(VEC_CHUNK)
+        .enumerate()
+        .map(|(c, qc)| {
+            let r = c * VEC_CHUNK..c * VEC_CHUNK + qc.len();
+            seq(qc, x.map(|x| &x[r.clone()]), next.map(|n| &n[r.clone()]))
+        })
+        .collect();
+    parts.iter().sum()
 }
 
-/// q += a·x, then (in the same pass over memory) dot(next, q) if `next` is given, else 0.
-/// The dot is summed in the order of [`dot`], so it is bit-identical to a separate one.
+/// q += a·x, then dot(next, q) if `next` is given, else 0 ([`map_then_dot`]).
 fn axpy_then_dot(q: &mut [f64], a: f64, x: &[f64], next: Option<&[f64]>) -> f64 {
-    if q.len() < PAR_MIN_LEN {
-        return axpy_then_dot_seq(q, a, x, next);
-    }
-    let parts: Vec<f64> = match next {
-        Some(n) => q
-            .par_chunks_mut(VEC_CHUNK)
-            .zip(x.par_chunks(VEC_CHUNK))
-            .zip(n.par_chunks(VEC_CHUNK))
-            .map(|((qc, xc), nc)| axpy_then_dot_seq(qc, a, xc, Some(nc)))
-            .collect(),
-        None => q
-            .par_chunks_mut(VEC_CHUNK)
-            .zip(x.par_chunks(VEC_CHUNK))
-            .map(|(qc, xc)| axpy_then_dot_seq(qc, a, xc, None))
-            .collect(),
-    };
-    parts.iter().sum()
+    map_then_dot(q, Some(x), next, |qk, xk| qk + a * xk)
 }
 
-/// q = −g, then (in the same pass) dot(s, q) if `s` is given, else 0; summed in the order
-/// of [`dot`], so the same bits as the two separate passes.
+/// q = −g, then dot(s, q) if `s` is given, else 0 ([`map_then_dot`]).
 fn neg_then_dot(q: &mut [f64], g: &[f64], s: Option<&[f64]>) -> f64 {
-    let seq = |q: &mut [f64], g: &[f64], s: Option<&[f64]>| match s {
-        Some(s) => q.iter_mut().zip(g).zip(s).fold(-0.0, |acc, ((qk, gk), sk)| {
-            *qk = -gk;
-            acc + sk * *qk
-        }),
-        None => {
-            for (qk, gk) in q.iter_mut().zip(g) {
-                *qk = -gk;
-            }
-            0.0
-        }
-    };
-    if q.len() < PAR_MIN_LEN {
-        return seq(q, g, s);
-    }
-    let parts: Vec<f64> = match s {
-        Some(s) => q
-            .par_chunks_mut(VEC_CHUNK)
-            .zip(g.par_chunks(VEC_CHUNK))
-            .zip(s.par_chunks(VEC_CHUNK))
-            .map(|((qc, gc), sc)| seq(qc, gc, Some(sc)))
-            .collect(),
-        None => q
-            .par_chunks_mut(VEC_CHUNK)
-            .zip(g.par_chunks(VEC_CHUNK))
-            .map(|(qc, gc)| seq(qc, gc, None))
-            .collect(),
-    };
-    parts.iter().sum()
+    map_then_dot(q, Some(g), s, |_, gk| -gk)
 }
 
-/// q ← c·q, then (in the same pass) dot(y, q) if `y` is given, else 0; the same bits as
-/// the two separate passes.
+/// q ← c·q, then dot(y, q) if `y` is given, else 0 ([`map_then_dot`]).
 fn scale_then_dot(q: &mut [f64], c: f64, y: Option<&[f64]>) -> f64 {
-    let seq = |q: &mut [f64], y: Option<&[f64]>| match y {
-        Some(y) => q.iter_mut().zip(y).fold(-0.0, |acc, (qk, yk)| {
-            *qk *= c;
-            acc + yk * *qk
-        }),
-        None => {
-            for qk in q.iter_mut() {
-                *qk *= c;
-            }
-            0.0
-        }
-    };
-    if q.len() < PAR_MIN_LEN {
-        return seq(q, y);
-    }
-    let parts: Vec<f64> = match y {
-        Some(y) => q
-            .par_chunks_mut(VEC_CHUNK)
-            .zip(y.par_chunks(VEC_CHUNK))
-            .map(|(qc, yc)| seq(qc, Some(yc)))
-            .collect(),
-        None => q.par_chunks_mut(VEC_CHUNK).map(|qc| seq(qc, None)).collect(),
-    };
-    parts.iter().sum()
+    map_then_dot(q, None, y, |qk, _| qk * c)
 }
 
 /// s = x − x0 and y = g − g0, with s·y, s·s and y·y from the same pass (each summed in the

@@ -312,22 +312,25 @@ struct Partial {
     ksum: f64,
 }
 
+/// The list record of bubble i ≤ j with j's image at `shift` box lengths (for the
+/// unwrapped centres). The centres are wrapped between minimisations and a bubble moves at
+/// most `max_step` per step, so the shift stays far inside i16.
+fn listed(i: u32, j: u32, shift: [i32; 3], radii: &[f64]) -> Pair {
+    let s16 = |v: i32| i16::try_from(v).expect("periodic image shift beyond ±32767 box lengths");
+    Pair {
+        i,
+        j,
+        rsum: radii[i as usize] + radii[j as usize],
+        shift: shift.map(s16),
+    }
+}
+
 /// The list record of a grid pair found among the wrapped centres: wrapped = pos − n·L
-/// (n = `img`), so the shift for the unwrapped centres is s + n_i − n_j. The centres are
-/// wrapped between minimisations and a bubble moves at most `max_step` per step, so the
-/// shift stays far inside i16.
+/// (n = `img`), so the shift for the unwrapped centres is s + n_i − n_j.
 fn pair_of(p: &PairImage, img: &[[i32; 3]], radii: &[f64]) -> Pair {
     let (i, j) = (p.i as usize, p.j as usize);
-    let s = |k: usize| {
-        let v = p.shift[k] + img[i][k] - img[j][k];
-        i16::try_from(v).expect("periodic image shift beyond ±32767 box lengths")
-    };
-    Pair {
-        i: p.i,
-        j: p.j,
-        rsum: radii[i] + radii[j],
-        shift: [s(0), s(1), s(2)],
-    }
+    let shift = std::array::from_fn(|k| p.shift[k] + img[i][k] - img[j][k]);
+    listed(p.i, p.j, shift, radii)
 }
 
 /// `p` folded into [0, l) per axis and the box lengths taken off (as in

@@ -53,12 +53,7 @@ fn main() {
         let p = foamexport_stl::mesh_pair(&scene, &s).expect("mesh");
         let t_mesh = t0.elapsed().as_secs_f64();
         // Full export (mesh + write + check) for the total.
-        let t1 = Instant::now();
-        let mut out = OutputSet::new();
-        let o = foamexport_stl::StlExporter
-            .export(&scene, &opts, &dir.path().join("b"), &mut out)
-            .expect("export");
-        let t_total = t1.elapsed().as_secs_f64();
+        let (o, out, t_total) = timed_export(&scene, &opts, &dir.path().join("b"));
         if let Some(keep) = std::env::var_os("STL_BENCH_OUT") {
             for f in out.files() {
                 let name = f.target().file_name().expect("name").to_owned();
@@ -99,12 +94,7 @@ fn main() {
             let mut opts = ExportOptions::default();
             opts.extra.insert("stl-engine".into(), engine.into());
             opts.extra.insert("stl-segments".into(), seg.clone());
-            let t = Instant::now();
-            let mut out = OutputSet::new();
-            let o = foamexport_stl::StlExporter
-                .export(&scene, &opts, &dir.path().join("m"), &mut out)
-                .expect("export");
-            let secs = t.elapsed().as_secs_f64();
+            let (o, _, secs) = timed_export(&scene, &opts, &dir.path().join("m"));
             let is_fluid =
                 |c: &&foamexport_api::CheckOutcome| c.file.to_string_lossy().ends_with("_fluid.stl");
             let tris = |fluid: bool| {
@@ -125,4 +115,19 @@ fn main() {
             );
         }
     }
+}
+
+/// The whole STL export of `scene` under `opts` to `prefix`, with its checks: their outcomes,
+/// the output files, and the wall time in seconds.
+fn timed_export(
+    scene: &foamexport_api::Scene,
+    opts: &ExportOptions,
+    prefix: &std::path::Path,
+) -> (Vec<foamexport_api::CheckOutcome>, OutputSet, f64) {
+    let t = Instant::now();
+    let mut out = OutputSet::new();
+    let o = foamexport_stl::StlExporter
+        .export(scene, opts, prefix, &mut out)
+        .expect("export");
+    (o, out, t.elapsed().as_secs_f64())
 }

@@ -3,8 +3,8 @@
 //! were last listed are listed afresh, from the grid of the last rebuild (in a
 //! rearrangement the fast bubbles are few, and a whole rebuild cost ~7 evaluations).
 
-use super::{wrap_point, Pair, System, BUBBLE_CHUNK, PAR_MIN_BUBBLES};
-use crate::contact::cells::Grid;
+use super::{listed, wrap_point, Pair, System, BUBBLE_CHUNK, PAR_MIN_BUBBLES};
+use crate::contact::cells::{lex_positive, Grid};
 use rayon::prelude::*;
 
 /// From this many bubbles on the Verlet list is repaired in part ([`System::refresh`]).
@@ -206,7 +206,7 @@ impl System {
                     s[1] - rep.img[ju][1] + nm[1],
                     s[2] - rep.img[ju][2] + nm[2],
                 ];
-                if ju == m && !(sh[0] > 0 || (sh[0] == 0 && (sh[1] > 0 || (sh[1] == 0 && sh[2] > 0)))) {
+                if ju == m && !lex_positive(sh) {
                     return; // a bubble and its own image: once, and never itself
                 }
                 let pj = pos[ju];
@@ -217,18 +217,10 @@ impl System {
                 ];
                 let rc = radii[m] + radii[ju] + skin;
                 if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < rc * rc {
-                    let s16 =
-                        |v: i32| i16::try_from(v).expect("periodic image shift beyond ±32767 box lengths");
-                    let (i, j, sh) = if ju >= m {
-                        (m as u32, j, sh)
+                    out.push(if ju >= m {
+                        listed(m as u32, j, sh, radii)
                     } else {
-                        (j, m as u32, [-sh[0], -sh[1], -sh[2]])
-                    };
-                    out.push(Pair {
-                        i,
-                        j,
-                        rsum: radii[m] + radii[ju],
-                        shift: [s16(sh[0]), s16(sh[1]), s16(sh[2])],
+                        listed(j, m as u32, sh.map(|v| -v), radii)
                     });
                 }
             });
