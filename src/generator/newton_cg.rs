@@ -39,8 +39,13 @@ pub struct Hessian {
 }
 
 impl Hessian {
-    /// Assemble from the last evaluation of `sys` (call right after [`System::evaluate`]).
+    /// Assemble from the last evaluation of `sys` (call right after [`System::evaluate`] with
+    /// `want_blocks` set: only then does it keep the contact stiffnesses).
     pub fn assemble(sys: &System) -> Hessian {
+        debug_assert!(
+            sys.want_blocks,
+            "Hessian::assemble needs an evaluation with want_blocks"
+        );
         let mut blocks = Vec::new();
         let mut ksum = 0.0;
         // The overlapping pairs of the last evaluation, in list order (the ranges in order).
@@ -374,6 +379,7 @@ mod tests {
     #[test]
     fn hessian_product_matches_finite_differences_of_the_gradient() {
         let mut sys = packed(40, 3);
+        sys.want_blocks = true;
         let n = sys.pos.len();
         let mut g = vec![[0.0; 3]; n];
         sys.evaluate(&mut g);

@@ -551,26 +551,29 @@ impl System {
         let pos = &self.pos;
         let solver = self.solver;
         let harmonic = self.potential == Potential::Harmonic;
-        // Pass 1 of a range: the geometry of every pair; the slots of pairs that do not
-        // overlap are cleared, the overlapping ones are listed in `near` (in pair order).
+        // Pass 1 of a range: the geometry of every pair; the overlapping ones are listed in
+        // `near` (in pair order).
         let edge = self.edge;
         let geometry = |ps: &[Pair], near: &mut Vec<Near>| {
+            // Branch-free compaction: every pair's record is written to the next free slot,
+            // which advances only for an overlapping pair. A branch on the overlap test is
+            // mispredicted for a fraction of the pairs (a quarter of them do not overlap, in
+            // no pattern), and each miss discards the centre loads in flight.
             near.clear();
+            near.reserve(ps.len());
+            let spare = &mut near.spare_capacity_mut()[..ps.len()];
+            let mut kept = 0usize;
             for (idx, p) in ps.iter().enumerate() {
                 let a = pos[p.i as usize];
                 let b = pos[p.j as usize];
                 let off = p.shift.map(|s| s as f64 * edge);
                 let d = [b[0] + off[0] - a[0], b[1] + off[1] - a[1], b[2] + off[2] - a[2]];
                 let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                if d2 >= p.rsum * p.rsum {
-                    continue;
-                }
                 let dist = d2.sqrt();
                 let delta = p.rsum - dist;
-                if delta <= 0.0 {
-                    continue; // rounding at touch: no force, no energy
-                }
-                near.push(Near {
+                // δ ≤ 0 also when rounding right at touch: no force, no energy.
+                let overlaps = d2 < p.rsum * p.rsum && delta > 0.0;
+                spare[kept].write(Near {
                     pair: idx as u32,
                     d,
                     dist,
@@ -580,7 +583,11 @@ impl System {
                     f: 0.0,
                     k: 0.0,
                 });
+                kept += overlaps as usize;
             }
+            // SAFETY: slots 0..kept were all written in the loop (the slot at `kept` is
+            // written before `kept` can move past it) and kept ≤ ps.len() ≤ the capacity.
+            unsafe { near.set_len(kept) };
         };
         // Pass 2: L(t) of every overlapping pair, in a loop of independent evaluations (the
         // rational approximations of W₋₁ are long dependency chains; interleaved with the
@@ -600,7 +607,10 @@ impl System {
                 }
             }
         };
-        // Pass 3: force, energy and stiffness of one overlapping pair.
+        // Pass 3: force, energy and stiffness of one overlapping pair. The stiffness (a
+        // division) only for the preconditioner blocks and the Newton Hessian, which both
+        // evaluate with `want_blocks` ([`Hessian::assemble`] reads it from `near`).
+        let want_blocks = self.want_blocks;
         let slot_of = |p: &Pair, q: &Near| -> Slot {
             let inv_dist = |f: f64| if q.dist > 0.0 { f / q.dist } else { 0.0 };
             if harmonic {
@@ -616,7 +626,9 @@ impl System {
             let rbar = 0.5 * p.rsum;
             let (f, u) = pair_scaled_with_t(q.delta, rbar, q.t, q.l);
             let lf = q.l;
-            let k = if lf.is_infinite() {
+            let k = if !want_blocks {
+                0.0
+            } else if lf.is_infinite() {
                 EXTENSION_SLOPE // beyond the law's end
             } else if lf > 1.0 {
                 (1.0 / (lf - 1.0)).min(EXTENSION_SLOPE)
@@ -639,7 +651,6 @@ impl System {
         // list was measured slower: its random reads of the slots cost more than the second
         // core gained.)
         let n = pos.len();
-        let want_blocks = self.want_blocks;
         let m = self.pairs.len();
         let bounds: Vec<usize> = (0..=PARTS).map(|k| k * m / PARTS).collect();
         if self.part_grad.len() != PARTS * n {
