@@ -139,6 +139,18 @@ pub struct System {
 
 const PAR_MIN_PAIRS: usize = 4096;
 
+/// Update the two largest values seen so far, `top` = (largest, second largest), with `x`.
+/// The pair does not depend on the order of the values.
+fn keep_top2(top: &mut (f64, f64), x: f64) {
+    if x > top.1 {
+        if x > top.0 {
+            *top = (x, top.0);
+        } else {
+            top.1 = x;
+        }
+    }
+}
+
 /// Fixed number of pair ranges of [`System::evaluate`] (independent of the thread count).
 const PARTS: usize = 4;
 
@@ -354,20 +366,12 @@ impl System {
         // The two largest of a multiset do not depend on the order of the scan: chunks in
         // parallel, merged in chunk order.
         fn top2(pos: &[[f64; 3]], refp: &[[f64; 3]]) -> (f64, f64) {
-            let (mut a, mut b) = (0.0f64, 0.0f64);
+            let mut top = (0.0f64, 0.0f64);
             for (p, q) in pos.iter().zip(refp) {
                 let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
-                let m = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                if m > b {
-                    if m > a {
-                        b = a;
-                        a = m;
-                    } else {
-                        b = m;
-                    }
-                }
+                keep_top2(&mut top, d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
             }
-            (a, b)
+            top
         }
         let (a, b) = if self.pos.len() >= PAR_MIN_BUBBLES {
             let parts: Vec<(f64, f64)> = self

@@ -2,7 +2,7 @@
 //! largest displacements sum to less than the skin", used with full list rebuilds (below
 //! the list repairs' threshold).
 
-use super::PAR_MIN_BUBBLES;
+use super::{keep_top2, PAR_MIN_BUBBLES};
 use rayon::prelude::*;
 
 /// Largest displacement since the rebuild for which [`Coarse::still_valid`] applies.
@@ -81,21 +81,13 @@ impl Coarse {
             }
             let inv = 1.0 / members.len() as f64;
             m = m.map(|v| v * inv);
-            let (mut a, mut b) = (0.0f64, 0.0f64);
+            let mut top = (0.0f64, 0.0f64);
             for &i in members {
                 let d = disp(i as usize);
                 let e = [d[0] - m[0], d[1] - m[1], d[2] - m[2]];
-                let x = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
-                if x > b {
-                    if x > a {
-                        b = a;
-                        a = x;
-                    } else {
-                        b = x;
-                    }
-                }
+                keep_top2(&mut top, (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt());
             }
-            (m, a, b)
+            (m, top.0, top.1)
         };
         let stats: Vec<([f64; 3], f64, f64)> = if pos.len() >= PAR_MIN_BUBBLES {
             (0..ncell).into_par_iter().map(per_cell).collect()
